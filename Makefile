@@ -28,7 +28,7 @@ test: $(STAMP)
 	CI=1 $(ROS_ENV) $(PY) -m pytest test -q
 
 run: $(STAMP)
-	$(ROS_ENV) $(PY) -m wing_sim.demo $(ARGS)
+	$(ROS_ENV) $(PY) -m wing_sim.ros.demo $(ARGS)
 
 bench: $(STAMP)
 	CI=1 $(ROS_ENV) $(PY) bench/node_timing.py $(ARGS)

@@ -12,7 +12,7 @@ setup(
     description="Nonlinear aeroelastic simulator of high-aspect-ratio wings, with a real-time ROS 2 node",
     license="Apache-2.0",
     python_requires=">=3.10",
-    # wing_sim, wing_sim.aero, wing_sim.commands and wing_sim_msgs_py (found, so a sub-package
+    # wing_sim, wing_sim.aero, wing_sim.cli and wing_sim_msgs_py (found, so a sub-package
     # that does not exist yet does not break the install).
     packages=find_packages(include=["wing_sim", "wing_sim.*", "wing_sim_msgs_py", "wing_sim_msgs_py.*"]),
     data_files=[
@@ -38,10 +38,10 @@ setup(
     zip_safe=True,
     entry_points={
         "console_scripts": [
-            "wing-sim = wing_sim.cli:main",
-            "wing_sim_node = wing_sim.node:main",
-            "wing_sim_recorder = wing_sim.recorder:main",
-            "wing_sim_demo = wing_sim.demo:main",
+            "wing-sim = wing_sim.cli.main:main",
+            "wing_sim_node = wing_sim.ros.node:main",
+            "wing_sim_recorder = wing_sim.ros.recorder:main",
+            "wing_sim_demo = wing_sim.ros.demo:main",
         ],
     },
 )

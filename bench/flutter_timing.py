@@ -20,14 +20,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    from wing_sim.aeroelastic import build_model
-    from wing_sim.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.analysis.flutter import flutter_analysis
     from wing_sim.wing import load_wing
 
     cli = []
     for _ in range(args.repeats):
         start = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "wing_sim.cli", "flutter", "--wing", "hale", "--modes", "5", "5", "--json"],
+        subprocess.run([sys.executable, "-m", "wing_sim.cli.main", "flutter", "--wing", "hale", "--modes", "5", "5", "--json"],
                        check=True, capture_output=True)
         cli.append(time.perf_counter() - start)
     hale = load_wing("hale")

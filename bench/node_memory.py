@@ -1,9 +1,9 @@
 """Resident memory of wing_sim_node and wing_sim_recorder over a long run at 1 kHz (issue 7).
 
-The node runs as its own process, as in use (`python -m wing_sim.node --ros-args --params-file
+The node runs as its own process, as in use (`python -m wing_sim.ros.node --ros-args --params-file
 config/wing_sim.yaml`, rate_hz 1000, real_time_factor 1, initial_airspeed 36 m/s, above the linear
 flutter speed of hale, kicked once through ~/kick so it settles into its limit cycle), with rerun
-streaming every tick to an .rrd (`rerun save:FILE`) and `python -m wing_sim.recorder` recording
+streaming every tick to an .rrd (`rerun save:FILE`) and `python -m wing_sim.ros.recorder` recording
 every wing topic to a bag; both files go to a temporary folder. This process only watches: a
 /diagnostics subscriber and the ~/kick client.
 
@@ -17,7 +17,7 @@ count and drops, whether the bag closed (metadata.yaml written, MCAP summary pre
 messages missing from the bag, and the LCO amplitude of the last 10 s of the bag are reported.
 The node's child processes (a `serve` sink's rerun server; none for `save`) are sampled too (their
 VmRSS summed, row "node children"). A saved .rrd gets its footer when the node closes it
-(wing_sim.rerun_stream.finish_rrd, a `rerun rrd filter` child): its time and peak RSS are read from
+(wing_sim.viz.rerun_stream.finish_rrd, a `rerun rrd filter` child): its time and peak RSS are read from
 the node's log. The temporary folder is removed unless --keep. --rerun off and --no-recorder leave
 one part out (to tell which one holds memory).
 
@@ -320,18 +320,18 @@ def main(argv=None) -> int:
     os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 101 + 1))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("CI", "1")   # no rerun analytics
-    from wing_sim.rerun_stream import rerun_executable
+    from wing_sim.viz.rerun_stream import rerun_executable
     from wing_sim_msgs_py import topics
 
     tmp = Path(tempfile.mkdtemp(prefix="node_memory_"))
     rrd, bag = tmp / "node.rrd", tmp / "bag"
     rate_hz = 1000
     rrd_sink = f"save:{rrd}" if args.rerun == "save" else args.rerun
-    node_cmd = [sys.executable, "-m", "wing_sim.node", "--ros-args", "--params-file", "config/wing_sim.yaml",
+    node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", "config/wing_sim.yaml",
                 "-p", f"rate_hz:={rate_hz}", "-p", "real_time_factor:=1.0", "-p", f"initial_airspeed:={args.airspeed}",
                 "-p", f"realtime_priority:={args.realtime_priority}",
                 "-p", f'rerun:="{rrd_sink}"']   # quoted: a bare off would be YAML false
-    rec_cmd = None if args.no_recorder else [sys.executable, "-m", "wing_sim.recorder", "-o", str(bag)]
+    rec_cmd = None if args.no_recorder else [sys.executable, "-m", "wing_sim.ros.recorder", "-o", str(bag)]
     meta = {**machine_info(), "command": "bench/node_memory.py " + " ".join(argv if argv is not None else sys.argv[1:]),
             "node_command": node_cmd[1:], "recorder_command": rec_cmd[1:] if rec_cmd else None, "duration_s": args.duration,
             "interval_s": args.interval, "warmup_s": args.warmup, "limit_mb": args.limit, "rate_hz": rate_hz,

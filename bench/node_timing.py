@@ -86,7 +86,7 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
     import rclpy
     from rclpy.parameter import Parameter
 
-    from wing_sim.node import WingSimNode
+    from wing_sim.ros.node import WingSimNode
 
     tmp = Path(tempfile.mkdtemp(prefix="node_timing_"))
     rrd = tmp / f"node_{rate_hz}.rrd" if rerun == "save" else None

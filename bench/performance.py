@@ -35,7 +35,7 @@ AERO_OPTIONS = {"wagner": {}, "peters2d": {"states": 8, "elements": 5}}
 
 
 def _model(p: int, nonlinear: bool, aero: str):
-    from wing_sim.aeroelastic import build_model
+    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.wing import load_wing
 
     return build_model(load_wing("hale"), p, p, aero_model=aero, nonlinear_stiffness=nonlinear,
@@ -61,8 +61,8 @@ def step_costs(config, ticks: int, baseline_s: float, offline_s: float) -> dict:
     """
     from scipy.integrate import solve_ivp
 
-    from wing_sim.fast_rhs import FastRHS
-    from wing_sim.simulator import Simulator, simulate
+    from wing_sim.dynamics.kernel import FastRHS
+    from wing_sim.dynamics.simulator import Simulator, simulate
 
     p, nonlinear, aero = config
     model = _model(*config)
@@ -103,7 +103,7 @@ def step_costs(config, ticks: int, baseline_s: float, offline_s: float) -> dict:
 
 def startup_costs() -> dict:
     """Numba compile with a cold cache (fresh NUMBA_CACHE_DIR) and warm; assembly of the default model."""
-    code = ("import time; t = time.perf_counter(); import numpy as np; from wing_sim.simulator import Simulator; "
+    code = ("import time; t = time.perf_counter(); import numpy as np; from wing_sim.dynamics.simulator import Simulator; "
             "s = Simulator.from_params(dt_s=1e-3); t1 = time.perf_counter(); s.step(35.0, np.zeros(s.n_flaps)); "
             "print(t1 - t, time.perf_counter() - t1)")
     out = {}
@@ -113,8 +113,8 @@ def startup_costs() -> dict:
             res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
             build, first_step = (float(v) for v in res.stdout.split())
             out[label] = {"import_and_build_s": build, "first_step_s": first_step}
-    from wing_sim.aeroelastic import build_model
-    from wing_sim.fast_rhs import FastRHS
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.dynamics.kernel import FastRHS
     from wing_sim.wing import load_wing
 
     hale = load_wing("hale")
@@ -128,8 +128,8 @@ def startup_costs() -> dict:
 
 
 def flutter_cost(repeats: int = 5) -> dict:
-    from wing_sim.aeroelastic import build_model
-    from wing_sim.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.analysis.flutter import flutter_analysis
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), 5, 5)
@@ -142,7 +142,7 @@ def flutter_cost(repeats: int = 5) -> dict:
 
 
 def sweep_throughput(points: int, duration_s: float) -> dict:
-    from wing_sim.commands.sweep import sweep_speeds
+    from wing_sim.cli.sweep import sweep_speeds
 
     spec = {"wing": "hale", "modes": (5, 5), "aero": "wagner", "aero_options": {}, "damping": None,
             "nonlinear_stiffness": True, "nonlinear_inertia": True, "duration_s": duration_s, "kick": 0.5,

@@ -48,7 +48,7 @@ def run_sink(sink: str, duration_s: float, warmup_s: float) -> dict:
     import rclpy
     from rclpy.parameter import Parameter
 
-    from wing_sim.node import WingSimNode
+    from wing_sim.ros.node import WingSimNode
 
     ctx = rclpy.Context()
     rclpy.init(context=ctx)
@@ -105,7 +105,7 @@ def log_call_cost(sink: str, n: int = 20000) -> dict:
     """Microseconds of WingStream.log_sim_state alone (hale geometry, 5+5 modes, one flap)."""
     from types import SimpleNamespace
 
-    from wing_sim import rerun_stream
+    from wing_sim.viz import rerun_stream
     from wing_sim.wing import load_wing
 
     stream = rerun_stream.open_sink(sink, wing=load_wing("hale"), n_bending=5, n_torsion=5)

@@ -1,6 +1,6 @@
 """Memory of a process that saves a rerun recording, against the number of chunks written (issue 7).
 
-Offline (no ROS): wing_sim.rerun_stream.WingStream with the `save` sink logs what wing_sim_node
+Offline (no ROS): wing_sim.viz.rerun_stream.WingStream with the `save` sink logs what wing_sim_node
 logs, as fast as the CPU allows: log_sim_state-equivalent rows at 1 kHz of simulated time for hale
 (5+5 modes; the 3D wing as Mesh3D + LineStrips3D at 30 frames per simulated second), 25
 diagnostics at 1 Hz. The node's batcher flushes every SAVE_FLUSH_S of wall time, which at real
@@ -58,7 +58,7 @@ def rss_mb() -> float:
 
 def chunk_count(path: Path) -> int:
     """num_chunks of `rerun rrd stats` (digit groups separated by thin spaces)."""
-    from wing_sim.rerun_stream import rerun_executable
+    from wing_sim.viz.rerun_stream import rerun_executable
 
     out = subprocess.run([rerun_executable(), "rrd", "stats", str(path)], capture_output=True, text=True,
                          timeout=600).stdout
@@ -70,7 +70,7 @@ def run_mode(mode: str, duration_s: float, n_samples: int, folder: Path) -> dict
     """Log duration_s simulated seconds the node's way; RSS samples against simulated time."""
     import rerun as rr
 
-    from wing_sim import rerun_stream as rs
+    from wing_sim.viz import rerun_stream as rs
     from wing_sim.wing import load_wing
 
     path = folder / f"{mode}.rrd"
@@ -174,7 +174,7 @@ def main(argv=None) -> int:
         parser.error(f"need --duration > --warmup >= 0, got {args.duration} and {args.warmup}")
     import rerun as rr
 
-    from wing_sim.rerun_stream import SAVE_FLUSH_S
+    from wing_sim.viz.rerun_stream import SAVE_FLUSH_S
 
     meta = {**machine_info(), "rerun_sdk": rr.__version__, "duration_s": args.duration, "warmup_s": args.warmup,
             "flush_s": SAVE_FLUSH_S, "command": "bench/rerun_sink_memory.py " + " ".join(argv if argv is not None else sys.argv[1:])}

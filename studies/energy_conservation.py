@@ -1,8 +1,8 @@
 """Energy conservation of the conservative nonlinear beam (no aero, no damping), issue 3.
 
 Free vibration of the HALE wing from rest at tip deflection 2 m (first bending mode) and tip twist
-10 deg (first torsion mode), P = Q = 5, with the linear M0, K0 of wing_sim.structure plus the
-nonlinear terms of wing_sim.nonlinear_beam. Reports the relative drift of the total energy
+10 deg (first torsion mode), P = Q = 5, with the linear M0, K0 of wing_sim.structure.galerkin plus the
+nonlinear terms of wing_sim.structure.nonlinear. Reports the relative drift of the total energy
 E = 1/2 eta_d^T (M0 + M4(eta)) eta_d + 1/2 eta^T K0 eta + T4-free V4(eta) for
   - scipy solve_ivp DOP853 (rtol 1e-12, atol 1e-14 m), the reference integrator, and
   - classical RK4 at a fixed step (default 1 ms), the real-time integrator's family.
@@ -17,8 +17,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from wing_sim.nonlinear_beam import NonlinearBeam, total_energy
-from wing_sim.structure import build_structure, natural_frequencies_rad_s
+from wing_sim.structure.nonlinear import NonlinearBeam, total_energy
+from wing_sim.structure.galerkin import build_structure, natural_frequencies_rad_s
 from wing_sim.wing import load_wing
 
 

@@ -20,7 +20,7 @@ is a plane of symmetry; mode shapes evaluated at |y|).
           the final point is re-solved with the VLM evaluated at each Brent step (no interpolation).
 
 Checks printed (markdown): the 2D limit against Theodorsen (the repo's strip_aero with
-theodorsen_c), the solver against wing_sim.theodorsen_flutter on strip GAFs, and the convergence of
+theodorsen_c), the solver against wing_sim.analysis.theodorsen_flutter on strip GAFs, and the convergence of
 the hale flutter speed in spanwise / chordwise panels, wake length and k grid. Run from the repo
 root (about 4 minutes on 2 cores):
 
@@ -39,10 +39,10 @@ from scipy.linalg import eig
 from scipy.optimize import brentq
 
 from wing_sim.aero.theodorsen import jones_wagner_c, theodorsen_c
-from wing_sim.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.modal_basis import ModalBasis
-from wing_sim.structure import Structure, build_structure
-from wing_sim.theodorsen_flutter import flutter_determinant, flutter_speed, strip_aero
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.structure.modal_basis import ModalBasis
+from wing_sim.structure.galerkin import Structure, build_structure
+from wing_sim.analysis.theodorsen_flutter import flutter_determinant, flutter_speed, strip_aero
 from wing_sim.wing import load_wing
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -107,7 +107,7 @@ def richardson_gaf(structure: Structure, ns: int, nc: int, wake_chords: float, c
 
 
 def strip_gaf(structure: Structure):
-    """Qhat(k) of exact Theodorsen strip theory (wing_sim.theodorsen_flutter.strip_aero), rho = 1, U = 1."""
+    """Qhat(k) of exact Theodorsen strip theory (wing_sim.analysis.theodorsen_flutter.strip_aero), rho = 1, U = 1."""
     aero = strip_aero(structure, 1.0)
     b = structure.basis.semi_chord_m
     return lambda k: aero.loads(1j * k / b, 1.0, complex(theodorsen_c(k)) if k > 0.0 else 1.0)
@@ -264,8 +264,8 @@ def solver_check(structure: Structure, rho: float) -> None:
     spline = vg_flutter(structure, rho, tabulate(strip, K_GRID))
     print("\n### Solver check: exact Theodorsen strip theory, hale P = Q = 1\n")
     print(md_table(["method", "U_f m/s", "omega_f rad/s"], [
-        ("wing_sim.theodorsen_flutter p-k", f"{pk.speed_mps:.4f}", f"{pk.frequency_rad_s:.4f}"),
-        ("wing_sim.theodorsen_flutter determinant", f"{det.speed_mps:.4f}", f"{det.frequency_rad_s:.4f}"),
+        ("wing_sim.analysis.theodorsen_flutter p-k", f"{pk.speed_mps:.4f}", f"{pk.frequency_rad_s:.4f}"),
+        ("wing_sim.analysis.theodorsen_flutter determinant", f"{det.speed_mps:.4f}", f"{det.frequency_rad_s:.4f}"),
         ("this study's k-method, strip GAF exact in k", f"{direct.speed_mps:.4f}", f"{direct.frequency_rad_s:.4f}"),
         (f"this study's k-method, strip GAF cubic on {K_GRID.size} k", f"{spline.speed_mps:.4f}",
          f"{spline.frequency_rad_s:.4f}")]))

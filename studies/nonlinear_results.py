@@ -3,7 +3,7 @@
 Every run: HALE wing (config/wings/hale.yaml), Wagner aerodynamics, no structural damping, zero
 angle of attack, from rest with a 0.5 m/s tip-velocity kick through bending mode 1
 (`Simulator.kick`), classical RK4 at dt = 1 ms (the real-time node's integrator) unless stated,
-LCO measured on the last 25 % of the record (`wing_sim.lco`). Runs are spread over the cores.
+LCO measured on the last 25 % of the record (`wing_sim.analysis.lco`). Runs are spread over the cores.
 
 Sections (each prints a markdown table; plots go to --img-dir, default docs/img, as nl_*.png):
   linear      linear flutter speed/frequency (lead's flutter_analysis) and linear vs nonlinear at 32/33 m/s
@@ -55,8 +55,8 @@ def run(task):
 
 
 def _simulate(s: dict, path: Path) -> None:
-    from wing_sim.aeroelastic import build_model
-    from wing_sim.simulator import simulate
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.dynamics.simulator import simulate
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), *s["modes"], nonlinear_stiffness=s["stiffness"],
@@ -72,8 +72,8 @@ def _simulate(s: dict, path: Path) -> None:
 
 
 def summarize(meta: dict, t, twist, defl) -> dict:
-    """LCO analysis (wing_sim.lco) of tip twist and deflection of one run."""
-    from wing_sim.lco import analyze
+    """LCO analysis (wing_sim.analysis.lco) of tip twist and deflection of one run."""
+    from wing_sim.analysis.lco import analyze
 
     out = dict(meta)
     if t.size >= 16:
@@ -123,8 +123,8 @@ def _plt():
 
 # -- sections ---------------------------------------------------------------------------------------
 def section_linear(args):
-    from wing_sim.aeroelastic import build_model
-    from wing_sim.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.analysis.flutter import flutter_analysis
     from wing_sim.wing import load_wing
 
     print("\n### Linear flutter (lead's flutter_analysis), HALE, Wagner\n")
@@ -210,8 +210,8 @@ def _ramp_speed(t):
 def _ramp(cache):
     path = Path(cache) / "ramp_41_43.npz"
     if not path.exists():
-        from wing_sim.aeroelastic import build_model
-        from wing_sim.simulator import simulate
+        from wing_sim.dynamics.aeroelastic import build_model
+        from wing_sim.dynamics.simulator import simulate
         from wing_sim.wing import load_wing
 
         model = build_model(load_wing("hale"), 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True)
@@ -300,7 +300,7 @@ def section_modes(args):
     fig.savefig(Path(args.img_dir) / "nl_modes.png", dpi=110)
     plt.close(fig)
     # modal amplitudes (Fig. 10b/c: 4+4 at 35 m/s; Fig. 14: 5+5 at 40 m/s)
-    from wing_sim.lco import analyze
+    from wing_sim.analysis.lco import analyze
 
     print("\n| case | " + " | ".join(f"mode amplitude {n}" for n in ("b1", "b2", "b3", "b4", "b5", "t1", "t2", "t3", "t4", "t5"))
           + " |\n|---|" + "---|" * 10)
@@ -325,7 +325,7 @@ def section_modes(args):
 
 
 def section_spectra(args):
-    from wing_sim.lco import final_window, spectrum
+    from wing_sim.analysis.lco import final_window, spectrum
 
     speeds = (33.0, 35.0, 38.0, 40.0, 41.0, 41.2)
     res = run_all([spec(U) for U in speeds], args.jobs, args.cache)

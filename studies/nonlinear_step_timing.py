@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from wing_sim.simulator import Simulator
+from wing_sim.dynamics.simulator import Simulator
 
 
 def time_steps(sim: Simulator, steps: int, speed) -> np.ndarray:

@@ -25,9 +25,9 @@ from scipy.optimize import fsolve
 from wing_sim.aero.peters2d import MAX_STATES, inflow_matrices, lift_deficiency
 from wing_sim.aero.strip import noncirculatory_loads, quasi_steady_loads, strip_geometry
 from wing_sim.aero.theodorsen import theodorsen_c
-from wing_sim.aeroelastic import build_model
-from wing_sim.flutter import critical_damping, flutter_analysis
-from wing_sim.structure import build_structure
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.analysis.flutter import critical_damping, flutter_analysis
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import WingFileError, load_wing, wing_from_dict
 
 # seed (Modaress-Aval et al. 2019) Table 4: typical section, Peters 2D, N = 2..12; Wagner 50.07 m/s

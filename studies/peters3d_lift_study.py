@@ -20,7 +20,7 @@ from peters3d_vlm import vlm_reference  # noqa: E402
 
 from wing_sim.aero.lifting_line import rectangular_wing  # noqa: E402
 from wing_sim.aero.theodorsen import theodorsen_c  # noqa: E402
-from wing_sim.unsteady_lift import MOTIONS, unsteady_lift  # noqa: E402
+from wing_sim.analysis.unsteady_lift import MOTIONS, unsteady_lift  # noqa: E402
 
 IMG = os.path.join(os.path.dirname(__file__), "..", "docs", "img")
 CONVERGED = 48          # harmonics for a converged 3D answer at k AR <= 16 (test_unsteady_lift)

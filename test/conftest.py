@@ -69,7 +69,7 @@ def hale():
 @pytest.fixture(scope="module")
 def linear55(hale):
     """hale, 5 + 5 modes, Wagner, linear."""
-    from wing_sim.aeroelastic import build_model
+    from wing_sim.dynamics.aeroelastic import build_model
 
     return build_model(hale, 5, 5)
 
@@ -83,7 +83,7 @@ def child_env():
 @pytest.fixture
 def spawn_python(tmp_path):
     """Factory: spawn_python(args, env=None, **popen_kwargs) -> Popen running the venv's python with
-    `args` (e.g. ['-m', 'wing_sim.node', '--ros-args', ...] or ['-c', code]), stdout/stderr to files
+    `args` (e.g. ['-m', 'wing_sim.ros.node', '--ros-args', ...] or ['-c', code]), stdout/stderr to files
     in tmp_path (read them with `proc.read_output()`). Every process still alive at teardown gets
     SIGINT, then SIGKILL after 5 s."""
     procs = []

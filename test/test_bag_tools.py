@@ -88,7 +88,7 @@ def bag(tmp_path_factory):
     logs = [open(root / f"{name}.log", "w+") for name in ("recorder", "publisher")]
     env = conftest.clean_child_env()
     python = str(conftest.VENV_PYTHON)
-    recorder = subprocess.Popen([python, "-m", "wing_sim.recorder", "-o", str(path)], env=env,
+    recorder = subprocess.Popen([python, "-m", "wing_sim.ros.recorder", "-o", str(path)], env=env,
                                 cwd=str(conftest.REPO_ROOT), stdout=logs[0], stderr=logs[0])
     publisher = None
     try:
@@ -116,7 +116,7 @@ def bag(tmp_path_factory):
 
 
 def _cli(capsys, *argv) -> tuple[int, str, str]:
-    from wing_sim.cli import main
+    from wing_sim.cli.main import main
 
     code = main(["bag", *argv])
     out, err = capsys.readouterr()
@@ -186,7 +186,7 @@ def test_rrd_is_verified_by_rerun_and_holds_the_published_tip_states(bag, tmp_pa
     out = tmp_path / "run.rrd"
     code, _, err = _cli(capsys, "rrd", str(bag), "-o", str(out), "--wing", "hale")
     assert code == 0, err
-    from wing_sim.rerun_stream import rerun_executable
+    from wing_sim.viz.rerun_stream import rerun_executable
 
     verify = subprocess.run([rerun_executable(), "rrd", "verify", str(out)], capture_output=True, text=True,
                             timeout=60, env={**__import__("os").environ, "CI": "1"})
@@ -266,7 +266,7 @@ def test_recover_a_truncated_copy_keeps_an_unbroken_prefix(bag, tmp_path, capsys
     assert code == 0
     report = json.loads(out)
     assert report["stopped_by"] is not None and report["bytes_recovered"] <= report["file_size"]
-    from wing_sim.bag_tools import read_messages
+    from wing_sim.bags.tools import read_messages
 
     tips = [m for topic, _, _, m in read_messages(report["output"]) if topic == "/wing_sim/tip_state"]
     assert 0 < len(tips) < N_TICKS and report["messages"]["/wing_sim/tip_state"] == len(tips)
@@ -306,15 +306,15 @@ def test_a_node_run_records_its_set_up_and_converts_with_it(tmp_path, spawn_pyth
     """wing_sim_node (1 kHz, 36 m/s) recorded for ~3 s by wing_sim_recorder: the bag names the wing
     and mode counts (custom_data), holds an unbroken run of 1 ms stamps, and `bag rrd` without
     --wing draws the 3D wing from the recorded parameters, with the recorded tip values."""
-    from wing_sim.bag_tools import bag_custom_data, read_messages, to_rrd
+    from wing_sim.bags.tools import bag_custom_data, read_messages, to_rrd
 
     bag_path = tmp_path / "node_run"
-    recorder = spawn_python(["-m", "wing_sim.recorder", "-o", str(bag_path)])
+    recorder = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag_path)])
     deadline = time.monotonic() + 30
     while "recording" not in recorder.read_output()[1]:
         assert recorder.poll() is None and time.monotonic() < deadline, recorder.read_output()
         time.sleep(0.05)
-    node = spawn_python(["-m", "wing_sim.node", "--ros-args", "-p", "initial_airspeed:=36.0"])
+    node = spawn_python(["-m", "wing_sim.ros.node", "--ros-args", "-p", "initial_airspeed:=36.0"])
     deadline = time.monotonic() + 60
     while not (bag_path / "node_run.mcap").exists() or (bag_path / "node_run.mcap").stat().st_size < 600_000:
         assert node.poll() is None and time.monotonic() < deadline, node.read_output()

@@ -6,12 +6,12 @@ import sys
 import numpy as np
 import pytest
 
-from wing_sim.aeroelastic import build_model
+from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.wing import load_wing
 
 
 def wing_sim(*args, check=True):
-    proc = subprocess.run([sys.executable, "-m", "wing_sim.cli", *args], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run([sys.executable, "-m", "wing_sim.cli.main", *args], capture_output=True, text=True, timeout=120)
     if check:
         assert proc.returncode == 0, proc.stderr
     return proc
@@ -78,7 +78,7 @@ def test_wing_with_cg_off_the_elastic_axis_flutters_lower():
     """Moving the CG aft of the EA (inertial bending-torsion coupling) lowers the flutter speed."""
     from dataclasses import replace
 
-    from wing_sim.flutter import flutter_analysis
+    from wing_sim.analysis.flutter import flutter_analysis
 
     hale = load_wing("hale")
     base = flutter_analysis(build_model(hale, 3, 3), track=False).flutter_speed_mps

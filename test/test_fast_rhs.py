@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from wing_sim.aeroelastic import build_model
-from wing_sim.fast_rhs import FastRHS
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.wing import load_wing
 
 

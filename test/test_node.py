@@ -22,8 +22,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from wing_sim.node import WingSimNode
-from wing_sim.simulator import Simulator, simulate
+from wing_sim.ros.node import WingSimNode
+from wing_sim.dynamics.simulator import Simulator, simulate
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
@@ -275,7 +275,7 @@ def test_rebuild_with_a_saved_recording_keeps_it_and_continues_in_the_next_file(
 
     import rerun.chunk as rc
 
-    from wing_sim import rerun_stream as rs
+    from wing_sim.viz import rerun_stream as rs
 
     path = tmp_path / "run.rrd"
     node = make_node(context, rerun=f"save:{path}", bending_modes=2, torsion_modes=2)

@@ -1,8 +1,8 @@
-"""wing_sim.demo's schedule and flutter-onset detection, on signals with a known answer."""
+"""wing_sim.ros.demo's schedule and flutter-onset detection, on signals with a known answer."""
 import numpy as np
 import pytest
 
-from wing_sim.demo import AirspeedSchedule, kick_times, onset
+from wing_sim.ros.demo import AirspeedSchedule, kick_times, onset
 
 
 def test_schedule_holds_ramps_and_holds():

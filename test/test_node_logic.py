@@ -1,11 +1,13 @@
-"""wing_sim.node plain logic (no ROS graph): the absolute pacing schedule, input checks, slew
+"""wing_sim.ros.node plain logic (no ROS graph): the absolute pacing schedule, input checks, slew
 limit, parameter validation."""
 import math
 
 import numpy as np
 import pytest
 
-from wing_sim.node import PARAMETER_DEFAULTS, Pacer, check_airspeed, check_flaps, slew, validate_parameters
+from wing_sim.realtime.inputs import check_airspeed, check_flaps, slew
+from wing_sim.realtime.pacing import Pacer
+from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, validate_parameters
 
 
 def run_schedule(pacer, wake_times):

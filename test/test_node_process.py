@@ -15,7 +15,7 @@ import yaml
 from std_srvs.srv import Trigger
 
 from test_node import NODE_UNDER_TEST, Probe
-from wing_sim.simulator import Simulator, simulate
+from wing_sim.dynamics.simulator import Simulator, simulate
 from wing_sim_msgs_py import conversions as cv
 
 REPO = Path(__file__).resolve().parent.parent
@@ -28,7 +28,7 @@ def node_cmd(tmp_path):
     params = yaml.safe_load((REPO / "config" / "wing_sim.yaml").read_text())
     path = tmp_path / "wing_sim.yaml"
     path.write_text(yaml.safe_dump({NODE_UNDER_TEST: params["wing_sim"]}))
-    return ["-m", "wing_sim.node", "--ros-args", "--params-file", str(path), "-r", f"__node:={NODE_UNDER_TEST}"]
+    return ["-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(path), "-r", f"__node:={NODE_UNDER_TEST}"]
 LCO_AIRSPEED_MPS = 36.0          # above the hale linear flutter speed (~33 m/s)
 DECAY_AIRSPEED_MPS = 25.0
 

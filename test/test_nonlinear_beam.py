@@ -1,4 +1,4 @@
-"""Nonlinear beam terms (wing_sim.nonlinear_beam) against independent quadrature of the field energies.
+"""Nonlinear beam terms (wing_sim.structure.nonlinear) against independent quadrature of the field energies.
 
 The reference energies are written here from the field expressions of MODEL.md section 1,
     T4 = 1/2 int [ m u_t^2 + j3 v'^2 v_t'^2 ] ds,  u_t(s) = -int_0^s v' v_t' ds,
@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson, simpson, solve_ivp
 
-from wing_sim.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.modal_basis import wing_basis
-from wing_sim.nonlinear_beam import NonlinearBeam, total_energy
-from wing_sim.structure import build_structure
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.structure.modal_basis import wing_basis
+from wing_sim.structure.nonlinear import NonlinearBeam, total_energy
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import TypicalSection, load_wing
 
 HALE = load_wing("hale")

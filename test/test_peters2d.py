@@ -10,10 +10,10 @@ from wing_sim.aero.peters2d import breakpoints_m, inflow_matrices, lift_deficien
 from wing_sim.aero.strip import noncirculatory_loads, quasi_steady_loads, strip_geometry
 from wing_sim.aero.theodorsen import flap_t_functions, jones_wagner_c, theodorsen_c
 from wing_sim.aero.wagner import wagner_model
-from wing_sim.aeroelastic import build_model
-from wing_sim.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.flutter import flutter_analysis
-from wing_sim.structure import build_structure
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.analysis.flutter import flutter_analysis
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing, wing_from_dict
 
 LBF_N, FT_M = 4.4482216152605, 0.3048

@@ -8,7 +8,7 @@ from scipy.special import factorial, lpmv
 
 from wing_sim.aero import peters3d as p3
 from wing_sim.aero.lifting_line import lifting_line, rectangular_wing
-from wing_sim.structure import build_structure
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing
 
 # seed Table 1: radial shapes per harmonic m (columns) for highest power of x p (rows), and totals

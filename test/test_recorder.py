@@ -86,7 +86,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
 # ----------------------------------------------------------------------------- helpers
 
 def _start_recorder(spawn_python, bag: Path, *extra: str):
-    proc = spawn_python(["-m", "wing_sim.recorder", "-o", str(bag), *extra])
+    proc = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag), *extra])
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         _, err = proc.read_output()
@@ -131,7 +131,7 @@ def _tick_of(msg) -> int:
 # ----------------------------------------------------------------------------- tests
 
 def test_resolve_topics_names_and_errors():
-    from wing_sim.recorder import resolve_topics
+    from wing_sim.ros.recorder import resolve_topics
 
     specs = resolve_topics(["tip_state", "~/modal_state", "/wing_sim/tip_pose", "/diagnostics", "clock"])
     assert [s.name for s in specs] == ["/wing_sim/tip_state", "/wing_sim/modal_state", "/wing_sim/tip_pose",
@@ -145,7 +145,7 @@ def test_resolve_topics_names_and_errors():
 
 
 def test_bag_writer_refuses_existing_path_and_bad_sizes(tmp_path):
-    from wing_sim.recorder import BagWriter
+    from wing_sim.ros.recorder import BagWriter
 
     with pytest.raises(ValueError, match="exists already"):
         BagWriter(tmp_path)
@@ -161,7 +161,7 @@ def test_bag_writer_counts_drops_when_the_queue_is_full(tmp_path):
     from rosbags.rosbag2 import Reader
     from std_msgs.msg import Float64
 
-    from wing_sim.recorder import BagWriter
+    from wing_sim.ros.recorder import BagWriter
 
     entered, release = threading.Event(), threading.Event()
 
@@ -309,7 +309,7 @@ def test_sigkill_loses_at_most_the_open_chunk_and_recovery_restores_the_rest(tmp
     the kill (the flushed chunks)."""
     from rosbags.rosbag2 import Reader
 
-    from wing_sim.bag_tools import recover_bag
+    from wing_sim.bags.tools import recover_bag
 
     chunk_interval = 0.2
     bag = tmp_path / "killed"

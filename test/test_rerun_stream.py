@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wing_sim import rerun_stream as rs
+from wing_sim.viz import rerun_stream as rs
 
 os.environ.setdefault("CI", "1")
 

@@ -1,4 +1,4 @@
-"""Exact Theodorsen C(k) flutter (wing_sim.theodorsen_flutter): literature, cross-method, Wagner.
+"""Exact Theodorsen C(k) flutter (wing_sim.analysis.theodorsen_flutter): literature, cross-method, Wagner.
 
 What validates the solver (none of these expected values comes from the code under test):
 - published typical-section flutter points (Perry, NASA/TP-2015-218765; Kaiser & Quero 2022) and an
@@ -17,10 +17,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from wing_sim.aeroelastic import build_model
-from wing_sim.flutter import flutter_analysis
-from wing_sim.structure import build_structure
-from wing_sim.theodorsen_flutter import (
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.analysis.flutter import flutter_analysis
+from wing_sim.structure.galerkin import build_structure
+from wing_sim.analysis.theodorsen_flutter import (
     divergence_speed,
     flutter_determinant,
     flutter_matrix,

@@ -124,7 +124,7 @@ def start_node(airspeed_mps: float, log_path: Path) -> tuple[subprocess.Popen, s
     """wing_sim_node with rerun:=serve; returns (process, viewer URL from its log)."""
     log = log_path.open("w+")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wing_sim.node", "--ros-args", "--params-file", str(ROOT / "config" / "wing_sim.yaml"),
+        [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(ROOT / "config" / "wing_sim.yaml"),
          "-p", "rerun:=serve", "-p", f"initial_airspeed:={airspeed_mps}"],
         env=_child_env(), cwd=str(ROOT), stdout=log, stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 60

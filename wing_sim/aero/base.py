@@ -10,7 +10,7 @@ the generalized aerodynamic loads and its own state derivatives:
 
 Every matrix is a polynomial of degree <= 2 in the airspeed U (m/s), stored as its U^0, U^1, U^2
 coefficients, so that a time-varying U costs a few additions per step. Wagner, Peters 2D and
-Peters-He 3D all return this form; the assembly (`wing_sim.aeroelastic`) couples any of them to the
+Peters-He 3D all return this form; the assembly (`wing_sim.dynamics.aeroelastic`) couples any of them to the
 structure through the same path.
 """
 from __future__ import annotations

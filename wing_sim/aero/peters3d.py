@@ -64,10 +64,10 @@ import numpy as np
 from scipy.linalg import block_diag
 from scipy.special import eval_jacobi, gammaln, j0
 
-from ..structure import Structure
-from ..wing import Flap
-from .base import AeroModel, check_count
-from .strip import strip_geometry, strip_systems
+from wing_sim.structure.galerkin import Structure
+from wing_sim.wing import Flap
+from wing_sim.aero.base import AeroModel, check_count
+from wing_sim.aero.strip import strip_geometry, strip_systems
 
 __all__ = [
     "DEFAULT_HARMONICS", "DEFAULT_RADIAL", "MAX_HARMONICS",

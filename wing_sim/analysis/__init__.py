@@ -1,0 +1,1 @@
+"""Analyses on the model: flutter (eigenvalues, exact Theodorsen), LCO detection, prescribed-motion unsteady lift."""

@@ -1,0 +1,113 @@
+"""Options shared by the wing-sim subcommands: wing, modes, aerodynamic model, JSON output."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+__all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
+           "print_json", "parse_range"]
+
+
+def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> None:
+    parser.add_argument("--wing", default="hale", help="preset name (config/wings/*.yaml: hale, typical_section, ...) "
+                        "or a YAML path")
+    parser.add_argument("--modes", nargs=2, type=int, default=(5, 5), metavar=("P", "Q"),
+                        help="bending and torsion mode counts (default 5 5)")
+    parser.add_argument("--damping", type=float, default=None, help="modal structural damping ratio (overrides file)")
+    if aero:
+        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"))
+        parser.add_argument("--states", type=int, default=None, help="Peters 2D inflow states N per element")
+        parser.add_argument("--elements", type=int, default=None, help="Peters 2D spanwise elements Z")
+        parser.add_argument("--harmonics", type=int, default=None, help="Peters-He 3D harmonics M")
+        parser.add_argument("--radial", type=int, default=None, help="Peters-He 3D highest radial index N")
+        parser.add_argument("--no-reflection", dest="reflection", action="store_false", default=None,
+                            help="Peters-He 3D: the seed's single blade (45 states at M=8) instead of the root mirror")
+        parser.add_argument("--point-loads", dest="chord_average", action="store_false", default=None,
+                            help="Peters-He 3D: pressure coefficients from point loads, no chord averaging")
+    parser.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+
+
+def add_marching_arguments(parser: argparse.ArgumentParser, duration_help: str) -> None:
+    """Time-marching options shared by simulate and sweep: duration, step, sampling, sub-steps,
+    validity limits, kick, settled window and the nonlinear switches."""
+    parser.add_argument("--duration", type=float, default=60.0, help=duration_help)
+    parser.add_argument("--dt", type=float, default=0.001, help="fixed RK4 step, s (default 0.001, the node's 1 kHz)")
+    parser.add_argument("--sample-dt", type=float, default=0.005, help="output sampling, s (multiple of --dt)")
+    parser.add_argument("--substeps", type=int, default=1, help="at least this many RK4 sub-steps per --dt")
+    parser.add_argument("--max-twist-deg", type=float, default=30.0, help="validity limit on |tip twist|, deg")
+    parser.add_argument("--max-deflection", type=float, default=0.4,
+                        help="validity limit on |tip deflection|, fraction of the span")
+    parser.add_argument("--no-nonlinear-stiffness", action="store_true", help="drop the nonlinear stiffness terms")
+    parser.add_argument("--no-nonlinear-inertia", action="store_true", help="drop the nonlinear inertia/damping terms")
+    parser.add_argument("--kick", type=float, default=0.5, help="initial tip velocity through bending mode 1, m/s")
+    parser.add_argument("--window", type=float, default=0.25, help="settled final window, fraction of the record")
+
+
+def marching_limits(args):
+    """Check the options of add_marching_arguments; the ValidityLimits they give."""
+    import math
+
+    from wing_sim.dynamics.simulator import ValidityLimits
+
+    for name, value in (("--duration", args.duration), ("--dt", args.dt), ("--sample-dt", args.sample_dt)):
+        if not (value > 0 and math.isfinite(value)):
+            raise ValueError(f"{name}: must be positive, got {value!r}")
+    if not 0 < args.max_twist_deg <= 180:
+        raise ValueError(f"--max-twist-deg: must lie in (0, 180], got {args.max_twist_deg!r}")
+    if not 0 < args.max_deflection:
+        raise ValueError(f"--max-deflection: a positive fraction of the span, got {args.max_deflection!r}")
+    if args.substeps < 1:
+        raise ValueError(f"--substeps: must be >= 1, got {args.substeps}")
+    if not 0 < args.window <= 1:
+        raise ValueError(f"--window: a fraction in (0, 1], got {args.window!r}")
+    return ValidityLimits(math.radians(args.max_twist_deg), args.max_deflection)
+
+
+def aero_options(args) -> dict:
+    names = {"peters2d": (("states", "states"), ("elements", "elements")),
+             "peters3d": (("harmonics", "harmonics"), ("radial", "radial"), ("reflection", "reflection"),
+                          ("chord_average", "chord_average"))}.get(args.aero, ())
+    return {key: getattr(args, attr) for key, attr in names if getattr(args, attr) is not None}
+
+
+def model_from_args(args, **flags):
+    """Load the wing and assemble the aeroelastic model the options describe."""
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.wing import load_wing
+
+    p, q = args.modes
+    if p < 1 or q < 1:
+        raise ValueError(f"--modes: need at least 1 bending and 1 torsion mode, got {p} {q}")
+    wing = load_wing(args.wing)
+    aero = getattr(args, "aero", "wagner")
+    return build_model(wing, p, q, aero_model=aero, damping_ratio=args.damping,
+                       **(aero_options(args) if hasattr(args, "aero") else {}), **flags)
+
+
+def _plain(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def print_json(data: dict) -> None:
+    json.dump(data, sys.stdout, default=_plain)
+    sys.stdout.write("\n")
+
+
+def parse_range(text: str) -> np.ndarray:
+    """'start:stop:step' (inclusive stop) or 'a,b,c' -> speeds in m/s."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(x) for x in text.split(":"))
+            if step <= 0 or stop <= start:
+                raise ValueError
+            return np.arange(start, stop + 0.5 * step, step)
+        return np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        raise ValueError(f"--speeds: expected START:STOP:STEP with STOP > START and STEP > 0, or a,b,c; got {text!r}") from None

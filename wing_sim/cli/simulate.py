@@ -1,0 +1,157 @@
+"""wing-sim simulate: nonlinear time response, LCO amplitude, frequency and spectrum.
+
+The run starts from rest with a tip-velocity kick through the first bending mode (--kick, m/s) and
+marches for --duration s with the fixed-step RK4 of the real-time node (--dt) or the adaptive
+reference integrator. The LCO is measured on the settled final window (last 25 % of the record,
+at least 10 s; `wing_sim.analysis.lco`). Airspeed and flap command may be constant or piecewise-linear
+schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from wing_sim.cli.common import add_marching_arguments, add_model_arguments, marching_limits, model_from_args, print_json
+
+__all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
+
+
+def parse_schedule(text: str, name: str):
+    """'35' -> 35.0; 'T0:V0,T1:V1,...' -> piecewise-linear function of t (held beyond the ends)."""
+    try:
+        if ":" not in text:
+            return float(text)
+        pairs = [tuple(float(v) for v in item.split(":")) for item in text.split(",")]
+        if any(len(p) != 2 for p in pairs):
+            raise ValueError
+        times, values = np.array(pairs).T
+        if np.any(np.diff(times) <= 0):
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"{name}: expected a number or T0:V0,T1:V1,... with increasing times, got {text!r}") from None
+    return lambda t: float(np.interp(t, times, values))
+
+
+def add_arguments(parser) -> None:
+    add_model_arguments(parser)
+    add_marching_arguments(parser, "simulated time, s (default 60)")
+    parser.add_argument("--speed", default="35", help="airspeed, m/s: a number or a schedule T0:U0,T1:U1,... (default 35)")
+    parser.add_argument("--flap", default="0", help="flap command, rad (all flaps): a number or a schedule T0:B0,...")
+    parser.add_argument("--integrator", choices=("fixed", "reference"), default="fixed",
+                        help="fixed: RK4 of the real-time node; reference: DOP853 at rtol 1e-10")
+    parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
+    parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
+    parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+
+
+def lco_summary(history, window_fraction: float = 0.25) -> dict:
+    """INTERFACES.md `simulate --json` block from a TimeHistory: lco (or None), decayed, window, RMS."""
+    from wing_sim.analysis.lco import analyze
+
+    if history.time_s.size < 16:
+        return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
+    deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
+    twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
+    decayed = bool(twist.decayed and deflection.decayed)
+    lco = None
+    if history.valid and twist.is_lco and deflection.is_lco:
+        lco = {"tip_deflection_amplitude_m": deflection.amplitude,
+               "tip_twist_amplitude_deg": math.degrees(twist.amplitude),
+               "frequency_hz": twist.frequency_hz, "periodic": twist.periodic and deflection.periodic,
+               "period_multiplicity": twist.period_multiplicity,
+               "tip_twist_peak_spread": twist.peak_spread,
+               "spectral_width_hz": twist.spectral_width_hz}
+    return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
+            "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
+            "window_s": list(twist.window_s),
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
+            "frequency_hz": twist.frequency_hz}
+
+
+def plot_history(history, path: str, title: str, window_fraction: float = 0.25) -> None:
+    """Tip deflection and twist, modal amplitudes, and the twist spectrum of the settled window."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from wing_sim.analysis.lco import final_window, spectrum
+
+    t = history.time_s
+    fig, axes = plt.subplots(4, 1, figsize=(8, 10))
+    axes[0].plot(t, history.tip_deflection_m, lw=0.7)
+    axes[0].set_ylabel("tip deflection (m)")
+    axes[1].plot(t, np.degrees(history.tip_twist_rad), lw=0.7, color="C1")
+    axes[1].set_ylabel("tip twist (deg)")
+    for k, name in enumerate(history.mode_names):
+        axes[2].plot(t, history.eta[:, k], lw=0.6, label=name)
+    axes[2].set_ylabel("modal amplitude (m, rad)")
+    axes[2].legend(fontsize=6, ncol=5)
+    axes[2].set_xlabel("time (s)")
+    if t.size >= 16:
+        win = final_window(t, window_fraction, 10.0)
+        spec = spectrum(t[win], np.degrees(history.tip_twist_rad[win]))
+        axes[3].semilogy(spec.frequency_hz, np.maximum(spec.amplitude, 1e-8), lw=0.7)
+        axes[3].set_xlim(0, min(20.0, spec.frequency_hz[-1]))
+        axes[3].set_xlabel(f"frequency (Hz), window {t[win][0]:.1f}-{t[-1]:.1f} s")
+        axes[3].set_ylabel("twist amplitude (deg)")
+    axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args) -> int:
+    from wing_sim.dynamics.simulator import simulate
+
+    limits = marching_limits(args)
+    if args.output and not str(args.output).endswith((".csv", ".npz")):
+        raise ValueError(f"--output: expected a .csv or .npz file name, got {args.output!r}")
+    speed = parse_schedule(args.speed, "--speed")
+    flap = parse_schedule(args.flap, "--flap")
+    if not callable(speed) and speed < 0:
+        raise ValueError(f"--speed: must be non-negative, got {speed}")
+    model = model_from_args(args, nonlinear_stiffness=not args.no_nonlinear_stiffness,
+                            nonlinear_inertia=not args.no_nonlinear_inertia)
+    n_flaps = model.n_flaps
+    flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
+                       integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
+                       atol=1e-12, limits=limits, min_substeps=args.substeps)
+    if args.output:
+        history.save(args.output)
+    summary = lco_summary(history, args.window)
+    info = history.info
+    result = {**summary, "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
+              "speed_mps": float(history.airspeed_mps[-1]), "modes": list(args.modes), "aero_model": model.aero.name,
+              "integrator": args.integrator, "dt_s": args.dt, "substeps": info["substeps"],
+              "h_lambda_max": info["h_lambda_max"], "nonlinear_stiffness": info["nonlinear_stiffness"],
+              "nonlinear_inertia": info["nonlinear_inertia"], "kick_tip_velocity_mps": args.kick,
+              "wall_time_s": info["wall_time_s"]}
+    if args.plot:
+        label = f"{model.model.name} {model.aero.name} P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s"
+        plot_history(history, args.plot, label, args.window)
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{model.model.name}: {model.aero.name}, P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s, "
+          f"{args.integrator} integrator (dt {args.dt:g} s x {info['substeps']} sub-steps), "
+          f"{result['final_time_s']:.3f} s simulated in {info['wall_time_s']:.1f} s")
+    if not history.valid:
+        print(f"  stopped: {history.reason}")
+    if summary["window_s"] is not None:
+        w = summary["window_s"]
+        print(f"  settled window {w[0]:.2f}-{w[1]:.2f} s: growth ratio (twist) {summary['growth_ratio']['tip_twist']:.4f}")
+    lco = summary["lco"]
+    if lco is not None:
+        print(f"  LCO: tip deflection amplitude {lco['tip_deflection_amplitude_m']:.4f} m, tip twist amplitude "
+              f"{lco['tip_twist_amplitude_deg']:.3f} deg, {lco['frequency_hz']:.4f} Hz, "
+              f"{'periodic' if lco['periodic'] else 'not periodic'}"
+              + (f" (period {lco['period_multiplicity']})" if lco["period_multiplicity"] else ""))
+    elif summary["decayed"]:
+        print("  decayed: no LCO")
+    else:
+        print("  not settled (still growing, or stopped): no LCO measured")
+    return 0

@@ -1,0 +1,173 @@
+"""The assembled aeroelastic system: structure + any aerodynamic model, through one path.
+
+State x = [eta (n), eta_t (n), x_a (n_a)], inputs u = [beta (F), beta_t (F), beta_tt (F)] (rad, rad/s,
+rad/s^2). With the aerodynamic operator of `wing_sim.aero.base` the equations are
+
+  (M0 + M_nl(eta) - Mq) eta_tt = -(C0 - Cq) eta_t - (K0 - Kq) eta + E x_a + Fu u - f_nl(eta, eta_t)
+  x_a_t = A x_a + B0 eta + B1 eta_t + B2 eta_tt + Bu u
+
+(seed Eq. 26 in first-order form; M_nl, f_nl from the nonlinear beam when it is switched on).
+The linear system x_t = A(U) x + B(U) u, y = C x gives tip deflection (m) and twist (rad) and their
+rates, for flutter analysis and control design.
+"""
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from wing_sim.aero.base import AeroModel, AeroSystem
+from wing_sim.structure.galerkin import Structure, build_structure
+from wing_sim.wing import TypicalSection, Wing
+
+__all__ = ["AeroelasticModel", "LinearSystem", "build_model", "AERO_MODELS"]
+
+# name -> (module, factory); a module may offer `breakpoints_m(wing, **options)` for quadrature edges
+AERO_MODELS = {
+    "wagner": ("wing_sim.aero.wagner", "wagner_model"),
+    "peters2d": ("wing_sim.aero.peters2d", "peters2d_model"),
+    "peters3d": ("wing_sim.aero.peters3d", "peters3d_model"),
+}
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """x_t = A x + B u, y = C x + D u, with labels for states, inputs and outputs (plain arrays)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_labels: tuple[str, ...]
+    input_labels: tuple[str, ...]
+    output_labels: tuple[str, ...]
+    airspeed_mps: float
+
+
+@dataclass(frozen=True)
+class AeroelasticModel:
+    """A structure coupled to an aerodynamic model; `nonlinear` is a NonlinearBeam or None."""
+
+    structure: Structure
+    aero: AeroModel
+    model: Wing | TypicalSection
+    nonlinear: object | None = None
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def n_modes(self) -> int:
+        return self.structure.n_modes
+
+    @property
+    def n_aero_states(self) -> int:
+        return self.aero.n_states
+
+    @property
+    def n_flaps(self) -> int:
+        return self.structure.basis.n_flaps
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.n_modes + self.n_aero_states
+
+    @property
+    def mode_names(self) -> tuple[str, ...]:
+        basis = self.structure.basis
+        return tuple(f"bending_{k + 1}" for k in range(basis.n_bending)) + tuple(
+            f"torsion_{j + 1}" for j in range(basis.n_torsion))
+
+    @property
+    def state_labels(self) -> tuple[str, ...]:
+        names = self.mode_names
+        return names + tuple(f"{m}_rate" for m in names) + self.aero.state_labels
+
+    @property
+    def input_labels(self) -> tuple[str, ...]:
+        F = range(self.n_flaps)
+        return tuple(f"flap_{f + 1}_rad" for f in F) + tuple(f"flap_{f + 1}_rate_rad_s" for f in F) + tuple(
+            f"flap_{f + 1}_accel_rad_s2" for f in F)
+
+    def output_matrix(self) -> np.ndarray:
+        """(4, n_states) map to [tip deflection m, tip twist rad, their rates m/s, rad/s]."""
+        basis, n = self.structure.basis, self.n_modes
+        tip = np.zeros((2, n))
+        tip[0, : basis.n_bending] = basis.tip_phi
+        tip[1, basis.n_bending:] = basis.tip_theta
+        C = np.zeros((4, self.n_states))
+        C[:2, :n] = tip
+        C[2:, n: 2 * n] = tip
+        return C
+
+    def aero_at(self, airspeed_mps: float) -> AeroSystem:
+        """Aerodynamic operator at U, cached per airspeed value."""
+        key = float(airspeed_mps)
+        system = self._cache.get(key)
+        if system is None:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            system = self._cache[key] = self.aero.at(key)
+        return system
+
+    def linear_system(self, airspeed_mps: float) -> LinearSystem:
+        """Linearisation about the undeformed state at airspeed U (m/s)."""
+        s, a, n = self.structure, self.aero_at(airspeed_mps), self.n_modes
+        minv = np.linalg.inv(s.mass - a.Mq)
+        acc = minv @ np.hstack([a.Kq - s.stiffness, a.Cq - s.damping, a.E])  # eta_tt = acc @ x + accu @ u
+        accu = minv @ a.Fu
+        na = self.n_aero_states
+        A = np.zeros((self.n_states, self.n_states))
+        A[:n, n: 2 * n] = np.eye(n)
+        A[n: 2 * n] = acc
+        A[2 * n:] = np.hstack([a.B0, a.B1, a.A]) + a.B2 @ acc
+        B = np.vstack([np.zeros((n, accu.shape[1])), accu, a.Bu + a.B2 @ accu])
+        C = self.output_matrix()
+        assert A.shape[0] == 2 * n + na
+        return LinearSystem(A, B, C, np.zeros((C.shape[0], B.shape[1])), self.state_labels, self.input_labels,
+                            ("tip_deflection_m", "tip_twist_rad", "tip_deflection_rate_mps", "tip_twist_rate_rad_s"),
+                            float(airspeed_mps))
+
+    def derivative(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray | None = None) -> np.ndarray:
+        """x_t of the full (nonlinear when enabled) system at airspeed U and flap inputs u."""
+        s, a, n = self.structure, self.aero_at(airspeed_mps), self.n_modes
+        eta, eta_d, xa = x[:n], x[n: 2 * n], x[2 * n:]
+        u = np.zeros(3 * self.n_flaps) if u is None else u
+        mass = s.mass - a.Mq
+        force = (a.Cq - s.damping) @ eta_d + (a.Kq - s.stiffness) @ eta + a.E @ xa + a.Fu @ u
+        if self.nonlinear is not None:
+            mass = mass + self.nonlinear.inertia_matrix(eta)
+            force = force - self.nonlinear.forces(eta, eta_d)
+        eta_dd = np.linalg.solve(mass, force)
+        xa_d = a.A @ xa + a.B0 @ eta + a.B1 @ eta_d + a.B2 @ eta_dd + a.Bu @ u
+        return np.concatenate([eta_d, eta_dd, xa_d])
+
+
+def _aero_factory(name: str):
+    if name not in AERO_MODELS:
+        raise ValueError(f"aero_model: unknown model {name!r} (known: {', '.join(AERO_MODELS)})")
+    module_name, factory = AERO_MODELS[name]
+    module = importlib.import_module(module_name)
+    return module, getattr(module, factory)
+
+
+def build_model(model: Wing | TypicalSection, bending_modes: int = 1, torsion_modes: int = 1,
+                aero_model: str = "wagner", nonlinear_stiffness: bool = False, nonlinear_inertia: bool = False,
+                damping_ratio: float | None = None, **aero_options) -> AeroelasticModel:
+    """Assemble a wing (P = bending_modes, Q = torsion_modes) or section with the named aerodynamics.
+
+    aero_options go to the aerodynamic factory (e.g. states=8, elements=5 for peters2d).
+    """
+    module, factory = _aero_factory(aero_model)
+    breakpoints = ()
+    if isinstance(model, Wing) and hasattr(module, "breakpoints_m"):
+        breakpoints = module.breakpoints_m(model, **aero_options)
+    structure = build_structure(model, bending_modes, torsion_modes, damping_ratio, breakpoints)
+    aero = factory(structure, model.flaps, model.air_density_kg_m3, **aero_options)
+    nonlinear = None
+    if nonlinear_stiffness or nonlinear_inertia:
+        if not isinstance(model, Wing):
+            raise ValueError("nonlinear terms apply to a cantilever wing, not a typical section")
+        from wing_sim.structure.nonlinear import NonlinearBeam
+
+        nonlinear = NonlinearBeam(model, structure.basis, stiffness=nonlinear_stiffness, inertia=nonlinear_inertia)
+    return AeroelasticModel(structure, aero, model, nonlinear)

@@ -1,0 +1,628 @@
+"""Time marching of the aeroelastic wing: the stateful real-time `Simulator` and offline `simulate`.
+
+`Simulator` is the library object the ROS node is a thin layer over: every `step(airspeed, flaps)`
+advances the simulated time by exactly dt_s (time_s = ticks * dt_s) with classical RK4, split into
+as many sub-steps as the stiffest retained mode needs (`integrators.stable_substeps`, decided from
+the eigenvalues of the linearised A(U) up to `max_airspeed_mps`). Flap commands pass through the
+2nd-order actuators (`actuator.FlapActuator`); the airspeed is held over a step.
+
+Validity (third-order beam, seed §2.1): the expansion to 3rd order in the amplitudes holds for
+moderate rotations; a state with |tip twist| > 30 deg or |tip deflection| > 40 % of the span (6.4 m
+on the HALE wing) is outside it, and any non-finite state is invalid. An invalid state is held:
+`step` does nothing until `reset()`, and `state().valid` / `.reason` say why.
+
+Root loads (the load the wing carries into its clamp, in the undeformed root frame), from the
+modal internal forces at s = 0 (mode-displacement method):
+    bending moment  M = EI v''(0) (N m, positive for upward load), torsion T = GJ phi'(0) (N m, nose up),
+    shear           V = -EI v'''(0) (N, positive up).
+At the clamped root v' = phi = 0, so the exact curvatures reduce to v'' and phi' there: the moments
+carry no third-order correction. This is chosen over summing the inertial and aerodynamic loads
+along the span because the aerodynamic interface exposes only generalised (projected) loads, not
+the station-wise lift. Its cost is modal truncation: for a uniform static load and P bending modes
+the moment converges like P^-2 and the shear like P^-1 (test_simulator measures both).
+"""
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from wing_sim.dynamics.actuator import FlapActuator
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.dynamics.kernel import FastRHS
+from wing_sim.dynamics.integrators import AeroelasticRHS, StepStability, stable_substeps
+
+__all__ = ["Simulator", "SimState", "ValidityLimits", "TimeHistory", "simulate"]
+
+
+@dataclass(frozen=True)
+class ValidityLimits:
+    """Model-validity range of the third-order beam: |tip twist| (rad) and |tip deflection| / span."""
+
+    max_tip_twist_rad: float = math.radians(30.0)
+    max_tip_deflection_fraction: float = 0.4
+
+
+@dataclass(frozen=True)
+class SimState:
+    """Snapshot of the simulator (copies; SI units). eta = [q (m), p (rad)], eta_d their rates."""
+
+    time_s: float
+    ticks: int
+    eta: np.ndarray
+    eta_d: np.ndarray
+    x_a: np.ndarray
+    airspeed_mps: float
+    flap_rad: np.ndarray
+    flap_rate_rad_s: np.ndarray
+    tip_deflection_m: float
+    tip_twist_rad: float
+    tip_deflection_rate_mps: float
+    tip_twist_rate_rad_s: float
+    root_shear_n: float
+    root_bending_moment_nm: float
+    root_torsion_nm: float
+    valid: bool
+    reason: str
+
+
+class Simulator:
+    """Fixed-step real-time simulator of one wing model (see the module docstring).
+
+    model: an `AeroelasticModel` of a cantilever `Wing`; dt_s: the step (s); limits: validity range;
+    stability_margin: RK4 sub-steps keep dt_sub |lambda| <= margin * stability radius;
+    max_airspeed_mps: the sub-step count is sized for airspeeds up to this (re-sized if exceeded);
+    min_substeps: at least this many RK4 sub-steps per step (accuracy, e.g. energy over long runs).
+    """
+
+    def __init__(self, model, dt_s: float = 0.001, limits: ValidityLimits = ValidityLimits(),
+                 stability_margin: float = 0.5, max_airspeed_mps: float = 100.0, min_substeps: int = 1):
+        from wing_sim.wing import Wing
+
+        if not isinstance(model.model, Wing):
+            raise ValueError(f"model: Simulator needs a cantilever Wing model, got {type(model.model).__name__}")
+        if not (isinstance(dt_s, (int, float)) and math.isfinite(dt_s) and dt_s > 0):
+            raise ValueError(f"dt_s: must be a positive finite step in s, got {dt_s!r}")
+        if not max_airspeed_mps > 0:
+            raise ValueError(f"max_airspeed_mps: must be positive, got {max_airspeed_mps!r}")
+        if isinstance(min_substeps, bool) or not isinstance(min_substeps, (int, np.integer)) or min_substeps < 1:
+            raise ValueError(f"min_substeps: must be an integer >= 1, got {min_substeps!r}")
+        self.min_substeps = int(min_substeps)
+        self.model = model
+        self.dt_s = float(dt_s)
+        self.limits = limits
+        self.stability_margin = float(stability_margin)
+        self.rhs = AeroelasticRHS(model)  # linearisation for the sub-step sizing, and the reference path
+        self._fast = FastRHS(model)  # the compiled RK4 of every fixed step
+        self._inputs: dict[int, np.ndarray] = {}
+        self.actuator = FlapActuator(model.model.flaps)
+        basis = model.structure.basis
+        self._P, self._n = basis.n_bending, basis.n_modes
+        self._span_m = basis.length_m
+        self._tip_phi, self._tip_theta = basis.tip_phi.copy(), basis.tip_theta.copy()
+        zero = np.zeros(1)
+        wing = model.model
+        self._root_moment = wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 2)[0]
+        self._root_shear = -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0]
+        self._root_torsion = wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0]
+        self._shapes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self.x = np.zeros(self.rhs.n_states)
+        self._u = np.zeros(self.rhs.n_inputs)
+        self._command = np.zeros(self.n_flaps)
+        self._stability_speed = 0.0
+        self._size_substeps(float(max_airspeed_mps))
+        self.rhs.set_airspeed(0.0)
+        self.reset()
+
+    @classmethod
+    def from_params(cls, wing="hale", aero_model: str = "wagner", bending_modes: int = 5, torsion_modes: int = 5,
+                    nonlinear_stiffness: bool = True, nonlinear_inertia: bool = True,
+                    structural_damping: float | None = None, dt_s: float = 0.001, **options) -> "Simulator":
+        """Build the model from a wing preset/path (or a `Wing`) and wrap it.
+
+        structural_damping: modal damping ratio (None: the wing file's). options: `limits`,
+        `stability_margin`, `max_airspeed_mps`, `min_substeps` go to the constructor; anything else (e.g. states=8 for
+        peters2d) to the aerodynamic model.
+        """
+        from wing_sim.dynamics.aeroelastic import build_model
+        from wing_sim.wing import load_wing
+
+        sim_keys = ("limits", "stability_margin", "max_airspeed_mps", "min_substeps")
+        sim_options = {k: options.pop(k) for k in sim_keys if k in options}
+        for name, value in (("bending_modes", bending_modes), ("torsion_modes", torsion_modes)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name}: must be an integer >= 1, got {value!r}")
+        if structural_damping is not None and not 0 <= structural_damping < 1:
+            raise ValueError(f"structural_damping: a damping ratio in [0, 1), got {structural_damping!r}")
+        model_data = load_wing(wing) if isinstance(wing, (str, bytes)) or hasattr(wing, "__fspath__") else wing
+        model = build_model(model_data, int(bending_modes), int(torsion_modes), aero_model=aero_model,
+                            nonlinear_stiffness=bool(nonlinear_stiffness), nonlinear_inertia=bool(nonlinear_inertia),
+                            damping_ratio=structural_damping, **options)
+        return cls(model, dt_s=dt_s, **sim_options)
+
+    # -- description -------------------------------------------------------------------------------
+    @property
+    def n_flaps(self) -> int:
+        return self.actuator.n_flaps
+
+    @property
+    def flap_limits_rad(self) -> np.ndarray:
+        """(F,) deflection limits, rad (symmetric: -limit .. +limit)."""
+        return self.actuator.limit_rad.copy()
+
+    @property
+    def mode_names(self) -> tuple[str, ...]:
+        return self.model.mode_names
+
+    @property
+    def n_states(self) -> int:
+        return self.rhs.n_states
+
+    @property
+    def time_s(self) -> float:
+        return self.ticks * self.dt_s
+
+    @property
+    def substeps(self) -> int:
+        return self.stability.substeps
+
+    def _size_substeps(self, airspeed_mps: float) -> None:
+        speeds = np.linspace(0.0, airspeed_mps, 4)
+        eig = np.concatenate([self.rhs.linear_eigenvalues(u) for u in speeds])
+        st = stable_substeps(eig, self.dt_s, self.stability_margin)
+        if st.substeps < self.min_substeps:
+            k = self.min_substeps
+            st = StepStability(st.dt_s, k, st.lambda_max_abs, st.h_lambda_max * st.substeps / k,
+                               st.limiting_ratio * st.substeps / k, st.margin)
+        self.stability: StepStability = st
+        self._h = self.dt_s / self.stability.substeps
+        self._stability_speed = airspeed_mps
+        self.rhs.set_airspeed(self.airspeed_mps if hasattr(self, "airspeed_mps") else 0.0)
+
+    # -- state changes -----------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Undeformed wing at rest, zero time, actuators at zero, airspeed 0, valid."""
+        self.x[:] = 0.0
+        self.ticks = 0
+        self.airspeed_mps = 0.0
+        self.actuator.reset()
+        self._command[:] = 0.0
+        self.valid, self.reason = True, ""
+
+    def kick(self, tip_velocity_mps: float = 0.5) -> None:
+        """Add a first-bending-mode velocity giving the tip an upward velocity of tip_velocity_mps (m/s).
+
+        An impulse from rest: the wing then flutters above the flutter speed. Ignored while invalid.
+        """
+        v = float(tip_velocity_mps)
+        if not math.isfinite(v):
+            raise ValueError(f"tip_velocity_mps: must be finite, got {tip_velocity_mps!r}")
+        if self.valid:
+            self.x[self._n] += v / self._tip_phi[0]
+
+    def set_state(self, eta=None, eta_d=None, x_a=None) -> None:
+        """Overwrite parts of the state (initial conditions for offline runs); checks validity."""
+        n, na = self._n, self.rhs.na
+        for value, lo, size, name in ((eta, 0, n, "eta"), (eta_d, n, n, "eta_d"), (x_a, 2 * n, na, "x_a")):
+            if value is None:
+                continue
+            arr = np.asarray(value, dtype=float)
+            if arr.shape != (size,):
+                raise ValueError(f"{name}: expected shape ({size},), got {arr.shape}")
+            self.x[lo:lo + size] = arr
+        self._check_validity()
+
+    def _check_command(self, airspeed_mps, flap_command_rad) -> None:
+        try:
+            U = float(airspeed_mps)
+        except (TypeError, ValueError):
+            raise ValueError(f"airspeed_mps: expected a number, got {airspeed_mps!r}") from None
+        if not math.isfinite(U) or U < 0:
+            raise ValueError(f"airspeed_mps: must be finite and non-negative, got {airspeed_mps!r}")
+        if flap_command_rad is None:
+            self._command[:] = 0.0
+            return
+        cmd = np.asarray(flap_command_rad, dtype=float).reshape(-1)
+        if cmd.shape != (self.n_flaps,):
+            raise ValueError(f"flap_command_rad: expected {self.n_flaps} value(s), one per flap, got {cmd.size}")
+        if not all(math.isfinite(v) for v in cmd.tolist()):
+            raise ValueError(f"flap_command_rad: must be finite, got {cmd.tolist()}")
+        self._command[:] = cmd
+
+    def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
+        """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators).
+
+        Returns the validity after the step. Bad input (non-finite or negative airspeed, wrong-length
+        or non-finite flap array) raises ValueError before anything changes. No-op while invalid.
+        """
+        self._check_command(airspeed_mps, flap_command_rad)
+        if not self.valid:
+            return False
+        U = float(airspeed_mps)
+        if U > self._stability_speed:
+            self._size_substeps(max(U, 1.25 * self._stability_speed))
+        self.airspeed_mps = U
+        act, h, u, k = self.actuator, self._h, self._u, self.stability.substeps
+        inputs = self._inputs.get(k)
+        if inputs is None:
+            inputs = self._inputs[k] = np.zeros((3 * k, self._fast.n_inputs))
+        if self.n_flaps > 0 and act.settled_on(self._command):
+            inputs[:] = act.inputs(u)  # servos at rest on their commands: constant inputs
+        elif self.n_flaps > 0:  # actuator outputs at the start, middle and end of every sub-step
+            inputs[0] = act.inputs(u)
+            for j in range(k):
+                act.advance(self._command, 0.5 * h)
+                inputs[3 * j + 1] = act.inputs(u)
+                act.advance(self._command, 0.5 * h)
+                inputs[3 * j + 2] = act.inputs(u)
+                if j + 1 < k:
+                    inputs[3 * j + 3] = inputs[3 * j + 2]
+        self._fast.step(self.x, U, inputs, self.dt_s, k)
+        self.ticks += 1
+        return self._check_validity()
+
+    def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
+        """n_ticks steps at a constant airspeed and flap command, in one compiled call where possible.
+
+        Identical arithmetic to n_ticks calls of `step` while the servos rest on their command (the
+        inputs are then constant); otherwise it is those calls. Validity is checked at the end of the
+        batch (so a run may pass the limits by up to n_ticks - 1 ticks before it is held).
+        """
+        self._check_command(airspeed_mps, flap_command_rad)
+        if self.n_flaps and not self.actuator.settled_on(self._command):
+            for _ in range(n_ticks):
+                if not self.step(airspeed_mps, flap_command_rad):
+                    return False
+            return True
+        if not self.valid or n_ticks < 1:
+            return self.valid
+        U = float(airspeed_mps)
+        if U > self._stability_speed:
+            self._size_substeps(max(U, 1.25 * self._stability_speed))
+        self.airspeed_mps = U
+        self._fast.step(self.x, U, self.actuator.inputs(self._u), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self.ticks += n_ticks
+        return self._check_validity()
+
+    def record(self, n_samples: int, every: int, airspeed_mps: float) -> np.ndarray:
+        """n_samples x every ticks at constant airspeed with the servos at rest, one compiled call.
+
+        Returns the states after every `every` ticks (n_samples, n_states), cut at the first sample
+        outside the validity range (where the simulator is then held, like `step`).
+        """
+        U = float(airspeed_mps)
+        if U > self._stability_speed:
+            self._size_substeps(max(U, 1.25 * self._stability_speed))
+        self.airspeed_mps = U
+        out = np.empty((n_samples, self.n_states))
+        k = self.stability.substeps
+        self._fast.record(self.x, U, self.actuator.inputs(self._u), every * self.dt_s, every * k, out)
+        bad = self._invalid_rows(out)
+        if bad < n_samples:
+            out = out[:bad + 1]
+            self.x[:] = out[-1]
+        self.ticks += every * out.shape[0]
+        self._check_validity()
+        return out
+
+    def _invalid_rows(self, rows: np.ndarray) -> int:
+        """Index of the first row outside the validity range (or non-finite), len(rows) if none."""
+        P, n, lim = self._P, self._n, self.limits
+        finite = np.isfinite(rows).all(axis=1)
+        with np.errstate(invalid="ignore"):
+            twist = np.abs(rows[:, P:n] @ self._tip_theta)
+            deflection = np.abs(rows[:, :P] @ self._tip_phi)
+            bad = ~finite | (twist > lim.max_tip_twist_rad) | (deflection > lim.max_tip_deflection_fraction * self._span_m)
+        hits = np.flatnonzero(bad)
+        return int(hits[0]) if hits.size else rows.shape[0]
+
+    def _check_validity(self) -> bool:
+        x, P, n = self.x, self._P, self._n
+        if not math.isfinite(x.sum()):  # a NaN or inf anywhere (or values so large the sum overflows)
+            self.valid, self.reason = False, f"non-finite state at t = {self.time_s:.6f} s"
+            return False
+        twist = float(self._tip_theta @ x[P:n])
+        deflection = float(self._tip_phi @ x[:P])
+        lim = self.limits
+        if abs(twist) > lim.max_tip_twist_rad:
+            self.valid = False
+            self.reason = (f"tip twist {math.degrees(twist):.1f} deg beyond the third-order model's validity "
+                           f"limit {math.degrees(lim.max_tip_twist_rad):.1f} deg at t = {self.time_s:.3f} s")
+        elif abs(deflection) > lim.max_tip_deflection_fraction * self._span_m:
+            self.valid = False
+            self.reason = (f"tip deflection {deflection:.2f} m beyond the third-order model's validity limit "
+                           f"{lim.max_tip_deflection_fraction * self._span_m:.2f} m "
+                           f"({100 * lim.max_tip_deflection_fraction:.0f} % of span) at t = {self.time_s:.3f} s")
+        return self.valid
+
+    # -- outputs -----------------------------------------------------------------------------------
+    def tip(self, x: np.ndarray | None = None) -> tuple[float, float, float, float]:
+        """(tip deflection m, tip twist rad, their rates m/s, rad/s) of state x (default: current)."""
+        x = self.x if x is None else x
+        P, n = self._P, self._n
+        return (float(self._tip_phi @ x[:P]), float(self._tip_theta @ x[P:n]),
+                float(self._tip_phi @ x[n:n + P]), float(self._tip_theta @ x[n + P:2 * n]))
+
+    def root_loads(self, x: np.ndarray | None = None) -> tuple[float, float, float]:
+        """(shear N, bending moment N m, torsion N m) at the root, module docstring's convention."""
+        x = self.x if x is None else x
+        P, n = self._P, self._n
+        return (float(self._root_shear @ x[:P]), float(self._root_moment @ x[:P]),
+                float(self._root_torsion @ x[P:n]))
+
+    def state(self) -> SimState:
+        """A snapshot (copies of the arrays) of the current state."""
+        n = self._n
+        tip = self.tip()
+        loads = self.root_loads()
+        return SimState(
+            time_s=self.time_s, ticks=self.ticks, eta=self.x[:n].copy(), eta_d=self.x[n:2 * n].copy(),
+            x_a=self.x[2 * n:].copy(), airspeed_mps=self.airspeed_mps, flap_rad=self.actuator.beta.copy(),
+            flap_rate_rad_s=self.actuator.beta_t.copy(), tip_deflection_m=tip[0], tip_twist_rad=tip[1],
+            tip_deflection_rate_mps=tip[2], tip_twist_rate_rad_s=tip[3], root_shear_n=loads[0],
+            root_bending_moment_nm=loads[1], root_torsion_nm=loads[2], valid=self.valid, reason=self.reason)
+
+    def shape(self, n_points: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Deformed elastic axis at n_points equally spaced stations: (s_m, v_m up, phi_rad nose up)."""
+        if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
+            raise ValueError(f"n_points: must be an integer >= 2, got {n_points!r}")
+        cached = self._shapes.get(int(n_points))
+        if cached is None:
+            basis = self.model.structure.basis
+            s = np.linspace(0.0, basis.length_m, int(n_points))
+            cached = (s, bending_shapes(s, basis.length_m, basis.n_bending), torsion_shapes(s, basis.length_m, basis.n_torsion))
+            if len(self._shapes) > 8:
+                self._shapes.clear()
+            self._shapes[int(n_points)] = cached
+        s, phi, theta = cached
+        P, n = self._P, self._n
+        return s.copy(), phi @ self.x[:P], theta @ self.x[P:n]
+
+
+# ------------------------------------------------------------------------------------------------
+# Offline runs
+# ------------------------------------------------------------------------------------------------
+@dataclass
+class TimeHistory:
+    """A sampled run (SI units). Arrays have one row per sample; `info` records how it was made."""
+
+    time_s: np.ndarray
+    eta: np.ndarray
+    eta_d: np.ndarray
+    x_a: np.ndarray
+    airspeed_mps: np.ndarray
+    flap_rad: np.ndarray
+    tip_deflection_m: np.ndarray
+    tip_twist_rad: np.ndarray
+    tip_deflection_rate_mps: np.ndarray
+    tip_twist_rate_rad_s: np.ndarray
+    mode_names: tuple[str, ...]
+    valid: bool = True
+    reason: str = ""
+    info: dict = field(default_factory=dict)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates."""
+        cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
+                "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
+                "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
+        for f in range(self.flap_rad.shape[1]):
+            cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
+        for k, name in enumerate(self.mode_names):
+            cols[name] = self.eta[:, k]
+        for k, name in enumerate(self.mode_names):
+            cols[f"{name}_rate"] = self.eta_d[:, k]
+        return cols
+
+    def save(self, path: str) -> None:
+        """Write .csv (columns above, with a header) or .npz (columns plus x_a and info)."""
+        cols = self.columns()
+        if str(path).endswith(".npz"):
+            np.savez_compressed(path, x_a=self.x_a, mode_names=np.array(self.mode_names), valid=self.valid,
+                                reason=self.reason, info=np.array(repr(self.info)), **cols)
+        elif str(path).endswith(".csv"):
+            with open(path, "w", newline="") as fh:
+                writer = csv.writer(fh)
+                writer.writerow(cols)
+                writer.writerows(np.column_stack(list(cols.values())).tolist())
+        else:
+            raise ValueError(f"output: expected a .csv or .npz file name, got {path!r}")
+
+
+def _constant(value) -> Callable[[float], object]:
+    f = lambda t: value
+    f.constant = True  # lets the fixed-step run batch ticks into one compiled call
+    return f
+
+
+def _as_function(value, name: str, size: int | None = None) -> Callable[[float], object]:
+    if callable(value):
+        return value
+    if size is None:
+        v = float(value)
+        if not math.isfinite(v) or v < 0:
+            raise ValueError(f"{name}: must be finite and non-negative, got {value!r}")
+        return _constant(v)
+    return _constant(np.zeros(size) if value is None else np.broadcast_to(np.asarray(value, float), (size,)).copy())
+
+
+def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick_tip_velocity_mps: float = 0.5,
+             kicks: tuple[tuple[float, float], ...] = (), eta0=None, integrator: str = "fixed", dt_s: float = 0.001,
+             sample_dt_s: float = 0.005, limits: ValidityLimits = ValidityLimits(), method: str = "DOP853",
+             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1) -> TimeHistory:
+    """Time response of `model` over [0, duration_s] (SI units), sampled every sample_dt_s.
+
+    airspeed_mps: a number or a function of time t (s); flap_command_rad: None, a (F,) array or a
+    function of t giving one; kick_tip_velocity_mps: the initial perturbation (tip velocity through
+    the first bending mode, `Simulator.kick`); kicks: further (time_s, tip_velocity_mps) impulses;
+    eta0: an initial displacement (n,) instead of/with the kick; min_substeps: RK4 sub-steps per dt_s
+    at least (fixed integrator).
+    integrator 'fixed': the `Simulator` (RK4, dt_s; airspeed and flap command sampled at mid-tick and
+    held over the tick, the command through the discrete actuators); 'reference': solve_ivp (method,
+    rtol, atol) on the wing together with the continuous-time actuator law
+    (`FlapActuator.derivative`), airspeed and command evaluated at every solver time.
+    The run stops early (valid = False) when the state leaves the validity limits.
+    """
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
+    if integrator not in ("fixed", "reference"):
+        raise ValueError(f"integrator: expected 'fixed' or 'reference', got {integrator!r}")
+    if not (sample_dt_s > 0 and dt_s > 0):
+        raise ValueError(f"sample_dt_s / dt_s: must be positive, got {sample_dt_s!r}, {dt_s!r}")
+    every = max(1, int(round(sample_dt_s / dt_s)))
+    if abs(every * dt_s - sample_dt_s) > 1e-9 * sample_dt_s:
+        raise ValueError(f"sample_dt_s: must be a multiple of dt_s ({dt_s} s), got {sample_dt_s}")
+    sim = Simulator(model, dt_s=dt_s, limits=limits, min_substeps=min_substeps)
+    speed = _as_function(airspeed_mps, "airspeed_mps")
+    flaps = _as_function(flap_command_rad, "flap_command_rad", sim.n_flaps)
+    n_ticks = int(round(duration_s / dt_s))
+    kick_ticks = sorted((int(round(t / dt_s)), float(v)) for t, v in kicks)
+    if eta0 is not None:
+        sim.set_state(eta=eta0)
+    sim.kick(kick_tip_velocity_mps)
+    start = time.perf_counter()
+    if integrator == "fixed":
+        history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks)
+    else:
+        history = _run_reference(sim, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol)
+    history.info.update(integrator=integrator, dt_s=dt_s, sample_dt_s=every * dt_s, duration_s=n_ticks * dt_s,
+                        substeps=sim.substeps, h_lambda_max=sim.stability.h_lambda_max,
+                        lambda_max_abs=sim.stability.lambda_max_abs, wall_time_s=time.perf_counter() - start,
+                        kick_tip_velocity_mps=kick_tip_velocity_mps,
+                        nonlinear_stiffness=bool(model.nonlinear is not None and model.nonlinear.stiffness),
+                        nonlinear_inertia=bool(model.nonlinear is not None and model.nonlinear.inertia))
+    return history
+
+
+def _history(sim: Simulator, times, states, speeds, flaps, valid, reason) -> TimeHistory:
+    X = np.array(states).reshape(len(times), -1)
+    n = sim._n
+    tip = np.array([sim.tip(x) for x in X]).reshape(len(times), 4)
+    return TimeHistory(time_s=np.array(times), eta=X[:, :n], eta_d=X[:, n:2 * n], x_a=X[:, 2 * n:],
+                       airspeed_mps=np.array(speeds), flap_rad=np.array(flaps).reshape(len(times), sim.n_flaps),
+                       tip_deflection_m=tip[:, 0], tip_twist_rad=tip[:, 1], tip_deflection_rate_mps=tip[:, 2],
+                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason)
+
+
+def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> TimeHistory:
+    dt = sim.dt_s
+    times, states, speeds, flap_log = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()]
+    pending = list(kick_ticks)
+    if getattr(speed, "constant", False) and getattr(flaps, "constant", False):
+        return _run_fixed_batched(sim, n_ticks, every, speed(0.0), flaps(0.0), pending, (times, states, speeds, flap_log))
+    for k in range(n_ticks):
+        while pending and pending[0][0] <= k:
+            sim.kick(pending.pop(0)[1])
+        t_mid = (k + 0.5) * dt
+        if not sim.step(speed(t_mid), flaps(t_mid)):
+            break
+        if sim.ticks % every == 0:
+            times.append(sim.time_s)
+            states.append(sim.x.copy())
+            speeds.append(sim.airspeed_mps)
+            flap_log.append(sim.actuator.beta.copy())
+    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason)
+
+
+def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, logs) -> TimeHistory:
+    """_run_fixed for constant airspeed and command: whole stretches between kicks in one compiled call.
+
+    The kernel records the state every `every` ticks; validity is then checked on the samples (the
+    run is held at the first invalid one, as `_run_fixed` would be within `every` ticks). The same
+    arithmetic as tick-by-tick stepping while the servos rest on their command.
+    """
+    times, states, speeds, flap_log = logs
+    k = 0
+    while k < n_ticks and sim.valid:
+        while pending and pending[0][0] <= k:
+            sim.kick(pending.pop(0)[1])
+        if not sim.actuator.settled_on(np.asarray(flaps, float)) or k % every:
+            stop = min(n_ticks, (k // every + 1) * every)  # servos still moving: tick by tick to the next sample
+            if not sim.advance(stop - k, speed, flaps):
+                break
+            k = stop
+            if sim.ticks % every == 0:
+                times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(sim.airspeed_mps)
+                flap_log.append(sim.actuator.beta.copy())
+            continue
+        stop = min(n_ticks, pending[0][0] if pending else n_ticks)
+        n_samples = (stop - k) // every
+        if n_samples == 0:
+            sim.advance(stop - k, speed, flaps)
+            k = stop
+            continue
+        block = sim.record(n_samples, every, speed)
+        for row in block:
+            times.append((k + every) * sim.dt_s)
+            states.append(row)
+            speeds.append(sim.airspeed_mps)
+            flap_log.append(sim.actuator.beta.copy())
+            k += every
+        if not sim.valid:
+            break
+    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason)
+
+
+def _run_reference(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol) -> TimeHistory:
+    dt, rhs, act = sim.dt_s, sim.rhs, sim.actuator
+    F, N = sim.n_flaps, sim.n_states
+    forcing = np.zeros(rhs.n + rhs.na)
+    u = np.zeros(3 * F)
+    P, n = sim._P, sim._n
+
+    def fun(t, y):  # y = [x (aeroelastic), beta (F), beta_t (F)]: the actuators integrated with the wing
+        rhs.set_airspeed(float(speed(t)))
+        out = np.empty_like(y)
+        if F:
+            servo = act.derivative(y[N:N + F], y[N + F:], np.asarray(flaps(t), float).reshape(-1))
+            u[:F], u[F:2 * F], u[2 * F:] = y[N:N + F], servo[:F], servo[F:]
+            rhs.input_forcing(u, forcing)
+            out[N:] = servo
+        rhs.evaluate(y[:N], forcing, out[:N])
+        return out
+
+    lim = sim.limits
+    twist_event = lambda t, x: lim.max_tip_twist_rad - abs(sim._tip_theta @ x[P:n])
+    deflection_event = lambda t, x: lim.max_tip_deflection_fraction * sim._span_m - abs(sim._tip_phi @ x[:P])
+    for event in (twist_event, deflection_event):
+        event.terminal = True
+    sample_ticks = np.arange(0, n_ticks + 1, every)
+    boundaries = [k for k, _ in kick_ticks if 0 < k < n_ticks] + [n_ticks]
+    kicks = dict(kick_ticks)
+    x = np.concatenate([sim.x, act.beta, act.beta_t])
+    if 0 in kicks:
+        x[n] += kicks[0] / sim._tip_phi[0]
+    times, states = [], []
+    lo, nfev, valid, reason = 0, 0, True, ""
+    from scipy.integrate import solve_ivp
+
+    for hi in boundaries:
+        ticks = sample_ticks[(sample_ticks >= lo) & (sample_ticks <= hi)]
+        sol = solve_ivp(fun, (lo * dt, hi * dt), x, method=method, t_eval=ticks * dt, rtol=rtol, atol=atol,
+                        events=(twist_event, deflection_event))
+        nfev += sol.nfev
+        if sol.status == -1:
+            valid, reason = False, f"reference integrator ({method}) failed: {sol.message}"
+        keep = slice(None) if not times or sol.t.size == 0 or sol.t[0] > times[-1] else slice(1, None)
+        times.extend(sol.t[keep])
+        states.extend(sol.y.T[keep])
+        if sol.status == 1:
+            valid = False
+            which = "tip twist" if sol.t_events[0].size else "tip deflection"
+            t_end = (sol.t_events[0] if sol.t_events[0].size else sol.t_events[1])[0]
+            reason = f"{which} beyond the third-order model's validity limit at t = {t_end:.3f} s"
+        if not valid:
+            break
+        x = sol.y[:, -1].copy()
+        if hi in kicks and hi < n_ticks:
+            x[n] += kicks[hi] / sim._tip_phi[0]
+        lo = hi
+    speeds = [float(speed(t)) for t in times]
+    states = np.array(states).reshape(len(times), N + 2 * F)
+    history = _history(sim, times, states[:, :N], speeds, states[:, N:N + F], valid, reason)
+    history.info.update(nfev=nfev, method=method, rtol=rtol, atol=atol)
+    return history

@@ -1,0 +1,1 @@
+"""Plain logic of the real-time simulation loop (no ROS): pacing, command checks, the parameter table."""

@@ -1,0 +1,107 @@
+"""Pacing of a fixed-rate simulation loop against the wall clock (no ROS): an absolute tick schedule,
+ring-buffer statistics for diagnostics, and real-time scheduling of the stepping thread."""
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+__all__ = ["Pacer", "RingStats", "set_realtime_priority"]
+
+
+class Pacer:
+    """Absolute tick schedule: tick k (counted from the anchor) is due at anchor_wall_s + k * period.
+
+    rate_hz: ticks per simulated second; real_time_factor: simulated s per wall s (0 = as fast as
+    possible: every call to `due` returns max_catchup); max_catchup: ticks run at most per wake-up;
+    max_lag_s: a backlog longer than this (wall s) re-anchors the schedule at `now` (counted in
+    `resyncs`) instead of bursting. `overruns` counts wake-ups that found more than one tick due
+    (they were late by more than one period).
+    """
+
+    def __init__(self, rate_hz: float, real_time_factor: float, max_catchup: int = 50, max_lag_s: float = 0.5):
+        if not rate_hz > 0:
+            raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+        if not real_time_factor >= 0:
+            raise ValueError(f"real_time_factor must be >= 0, got {real_time_factor}")
+        if max_catchup < 1:
+            raise ValueError(f"max_catchup must be >= 1, got {max_catchup}")
+        self.rate_hz = float(rate_hz)
+        self.real_time_factor = float(real_time_factor)
+        self.max_catchup = int(max_catchup)
+        self.max_lag_s = float(max_lag_s)
+        self.overruns = 0
+        self.resyncs = 0
+        self.anchor_wall_s = 0.0
+        self.anchor_tick = 0
+
+    @property
+    def free_running(self) -> bool:
+        return self.real_time_factor == 0.0
+
+    @property
+    def period_s(self) -> float:
+        """Wall seconds between ticks (0 when free running)."""
+        return 0.0 if self.free_running else 1.0 / (self.rate_hz * self.real_time_factor)
+
+    def anchor(self, now_s: float, tick: int) -> None:
+        """Tick `tick` is done at wall time now_s; the next one is due one period later."""
+        self.anchor_wall_s, self.anchor_tick = float(now_s), int(tick)
+
+    def scheduled_s(self, tick: int) -> float:
+        """Wall time at which tick number `tick` is due (done ticks count from 1 after the anchor)."""
+        return self.anchor_wall_s + (tick - self.anchor_tick) * self.period_s
+
+    def next_deadline_s(self, tick: int) -> float:
+        """Wall time at which tick `tick + 1` is due (tick = ticks done so far)."""
+        return self.scheduled_s(tick + 1)
+
+    def due(self, now_s: float, tick: int) -> int:
+        """Ticks to run now, given `tick` ticks done: what the schedule owes, bounded by max_catchup."""
+        if self.free_running:
+            return self.max_catchup
+        owed = self.anchor_tick + math.floor((now_s - self.anchor_wall_s) / self.period_s + 1e-9) - tick
+        if owed <= 0:
+            return 0
+        if owed * self.period_s > self.max_lag_s:
+            self.resyncs += 1
+            self.anchor(now_s - self.period_s, tick)
+            owed = 1
+        if owed > 1:
+            self.overruns += 1
+        return min(owed, self.max_catchup)
+
+
+class RingStats:
+    """Last `size` samples of a quantity, for percentiles in diagnostics."""
+
+    def __init__(self, size: int = 4096):
+        self._buf = np.zeros(size)
+        self._n = 0
+
+    def add(self, value: float) -> None:
+        self._buf[self._n % self._buf.size] = value
+        self._n += 1
+
+    def clear(self) -> None:
+        self._n = 0
+
+    @property
+    def count(self) -> int:
+        return min(self._n, self._buf.size)
+
+    def percentiles(self, qs=(50, 99, 100)) -> list[float]:
+        """Percentiles of the stored samples (NaN when empty)."""
+        if self.count == 0:
+            return [float("nan")] * len(qs)
+        return [float(v) for v in np.percentile(self._buf[:self.count], qs)]
+
+
+def set_realtime_priority(priority: int) -> str | None:
+    """Put the calling thread under SCHED_FIFO at `priority` (Linux); returns why it failed, or None."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(int(priority)))
+    except (AttributeError, OSError) as exc:
+        return str(exc)
+    return None

@@ -1,0 +1,111 @@
+"""The parameters of the real-time simulation (what `wing_sim_node` declares): defaults, descriptions,
+ranges, how a change applies, their cross-checks, and the Simulator a parameter set builds (no ROS)."""
+from __future__ import annotations
+
+import math
+
+__all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "validate_parameters",
+           "build_simulator", "linear_stability_speeds"]
+
+AERO_MODELS = ("wagner", "peters2d")
+
+# name: (default, description, kind, range) ; kind in {"rebuild", "live", "startup"}.
+# "rebuild": the change rebuilds the model (state reset to rest) when it builds; otherwise refused.
+# "startup": refused at runtime (restart the node).
+PARAMETER_TABLE = {
+    "wing": ("hale", "wing preset name (config/wings) or path to a wing YAML file", "rebuild", None),
+    "aero_model": ("wagner", "aerodynamic model: wagner | peters2d", "rebuild", None),
+    "bending_modes": (5, "number of bending modes P", "rebuild", (1, 8)),
+    "torsion_modes": (5, "number of torsion modes Q", "rebuild", (1, 8)),
+    "nonlinear_stiffness": (True, "third-order stiffness terms (seed Eqs. 1-2)", "rebuild", None),
+    "nonlinear_inertia": (True, "third-order inertia terms (seed Eqs. 1-2)", "rebuild", None),
+    "structural_damping": (-1.0, "modal damping ratio of every mode; -1 = the wing file's value", "rebuild", (-1.0, 1.0)),
+    "rate_hz": (1000, "ticks per simulated second; each tick advances 1/rate_hz s", "rebuild", (10, 10000)),
+    "real_time_factor": (1.0, "simulated s per wall s; 0 = as fast as possible", "live", (0.0, 100.0)),
+    "max_catchup_ticks": (50, "ticks run at most per wake-up when behind schedule", "live", (1, 10000)),
+    "publish_clock": (False, "publish /clock with the simulated time", "live", None),
+    "initial_airspeed": (0.0, "airspeed at start-up and after ~/reset, m/s", "live", (0.0, 1000.0)),
+    "airspeed_limits": ([0.0, 80.0], "[min, max] accepted airspeed commands, m/s", "live", None),
+    "airspeed_slew_rate": (5.0, "airspeed slew limit, m/s^2; 0 = commands apply at once", "live", (0.0, 1.0e4)),
+    "kick_tip_velocity": (0.5, "tip-velocity impulse of ~/kick, m/s", "live", (-100.0, 100.0)),
+    "state_decimation": (1, "publish the state topics every N-th tick", "live", (1, 10000)),
+    "shape_rate_hz": (20.0, "~/wing_shape rate in simulated time, Hz; 0 = off", "live", (0.0, 1000.0)),
+    "shape_points": (33, "points of the ~/wing_shape LINE_STRIP", "live", (2, 1000)),
+    "diagnostics_rate_hz": (1.0, "/diagnostics rate in wall-clock time, Hz", "live", (0.1, 100.0)),
+    "rerun": ("off", "rerun sink: off | save:PATH | connect[:URL] | spawn | serve[:WEB[:GRPC]]", "startup", None),
+    "rerun_exaggeration": (1.0, "rerun 3D wing: deflection and twist drawn this many times true scale", "startup",
+                           (0.1, 1000.0)),
+    "start_paused": (False, "start with stepping paused (resume with ~/pause false)", "startup", None),
+    "realtime_priority": (0, "SCHED_FIFO priority of the stepping thread (1..99; 0 = normal scheduling)", "startup", (0, 99)),
+}
+PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
+REBUILD_PARAMETERS = tuple(k for k, v in PARAMETER_TABLE.items() if v[2] == "rebuild")
+
+
+def validate_parameters(values: dict) -> str | None:
+    """Cross-checks of a complete parameter set; returns the reason it is refused, or None.
+    (Types and scalar ranges are enforced by the parameter descriptors; this checks them again so a
+    direct call is safe, plus what a descriptor cannot say.)"""
+    for name, (default, _, _, rng) in PARAMETER_TABLE.items():
+        v = values[name]
+        if isinstance(default, bool):
+            if not isinstance(v, bool):
+                return f"{name} must be a bool, got {v!r}"
+        elif isinstance(default, (int, float)) and not isinstance(default, bool):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or (isinstance(default, int) and not isinstance(v, int)):
+                return f"{name} must be {'an integer' if isinstance(default, int) else 'a number'}, got {v!r}"
+            if not math.isfinite(v):
+                return f"{name} must be finite, got {v!r}"
+            if rng is not None and not rng[0] <= v <= rng[1]:
+                return f"{name} = {v} is outside [{rng[0]}, {rng[1]}]"
+    if values["aero_model"] not in AERO_MODELS:
+        return f"aero_model must be one of {AERO_MODELS}, got {values['aero_model']!r}"
+    damping = values["structural_damping"]
+    if damping != -1.0 and not 0.0 <= damping < 1.0:
+        return f"structural_damping must be -1 (wing file) or in [0, 1), got {damping}"
+    limits = list(values["airspeed_limits"])
+    if len(limits) != 2 or not all(isinstance(x, (int, float)) and math.isfinite(x) for x in limits):
+        return f"airspeed_limits must be two finite numbers [min, max] m/s, got {limits!r}"
+    if not 0.0 <= limits[0] < limits[1]:
+        return f"airspeed_limits must satisfy 0 <= min < max, got {limits!r}"
+    if not limits[0] <= values["initial_airspeed"] <= limits[1]:
+        return f"initial_airspeed {values['initial_airspeed']} m/s is outside airspeed_limits {limits!r}"
+    if not str(values["wing"]).strip():
+        return "wing must name a preset or a wing file"
+    rerun = str(values["rerun"])
+    if rerun != "off":
+        from wing_sim.viz.rerun_stream import parse_sink  # imports rerun: only when a sink is asked for
+
+        try:
+            parse_sink(rerun)
+        except ValueError as exc:
+            return str(exc)
+    if values["realtime_priority"] > 0 and values["real_time_factor"] == 0.0:
+        return ("realtime_priority needs real_time_factor > 0: a free-running loop at real-time priority "
+                "would starve the machine")
+    return None
+
+
+def build_simulator(values: dict):
+    """The library Simulator for a parameter set (raises ValueError & co. naming what is wrong)."""
+    from wing_sim.dynamics.simulator import Simulator
+
+    damping = values["structural_damping"]
+    return Simulator.from_params(
+        wing=str(values["wing"]), aero_model=str(values["aero_model"]),
+        bending_modes=int(values["bending_modes"]), torsion_modes=int(values["torsion_modes"]),
+        nonlinear_stiffness=bool(values["nonlinear_stiffness"]), nonlinear_inertia=bool(values["nonlinear_inertia"]),
+        structural_damping=None if damping == -1.0 else float(damping), dt_s=1.0 / int(values["rate_hz"]))
+
+
+def linear_stability_speeds(model) -> tuple[float, float]:
+    """(flutter, divergence) speeds of the linearised model in m/s (NaN where none below 100 m/s or
+    the analysis fails), for the flutter-margin diagnostic. About 0.1 s for 5+5 modes."""
+    try:
+        from wing_sim.analysis.flutter import flutter_analysis
+
+        result = flutter_analysis(model, track=False)
+    except Exception:  # the margin is information, not a reason to refuse a model
+        return float("nan"), float("nan")
+    nan_if_none = lambda v: float("nan") if v is None else float(v)
+    return nan_if_none(result.flutter_speed_mps), nan_if_none(result.divergence_speed_mps)

@@ -1,0 +1,319 @@
+"""wing_sim_demo (`make run`): the node on the default wing with an airspeed schedule that crosses
+the flutter speed, recorded, with a short summary.
+
+What runs (a small ROS graph of three processes plus this driver):
+- `wing_sim_node` with config/wing_sim.yaml, real_time_factor 0 (as fast as the machine allows),
+  started paused, writing a rerun recording (out/demo/wing_sim.rrd) when rerun_stream is available;
+- `wing_sim_recorder` writing the rosbag2 bag out/demo/bag (MCAP) when the recorder is available;
+- this driver node: once the recorder is subscribed it resumes the node, then follows the simulated
+  time (stamps of ~/applied_inputs) and publishes the airspeed schedule on ~/airspeed and calls
+  ~/kick at the kick times.
+
+Schedule (simulated time): 25 m/s until 5 s, linear ramp to 36 m/s at 40 s, hold to the end
+(60 s by default); a 0.2 m/s tip-velocity kick every 2 s until the hold starts, so that each kick
+shows decay below the flutter speed and growth above it. 36 m/s stays below the linear divergence
+speed of hale (about 37 m/s), so the end state is a clean limit cycle.
+
+Summary (printed and out/demo/summary.json): the linear flutter/divergence speeds of the model, the
+first kick interval whose response grows (flutter onset seen: time and airspeed), the LCO tip twist
+and deflection amplitudes (half peak-to-peak over the last 8 s) from the received data and from
+the bag (wing_sim.bags.tools.analyze_lco), and the library's offline LCO at the hold airspeed.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+
+__all__ = ["AirspeedSchedule", "kick_times", "onset", "main"]
+
+
+class AirspeedSchedule:
+    """Piecewise-linear airspeed (m/s) of simulated time t (s): hold u0 until t_ramp_s, ramp to u1
+    at t_hold_s, hold u1."""
+
+    def __init__(self, u0_mps=25.0, u1_mps=36.0, t_ramp_s=5.0, t_hold_s=40.0):
+        if not (0 <= u0_mps and 0 <= u1_mps and 0 <= t_ramp_s < t_hold_s):
+            raise ValueError("schedule: need speeds >= 0 and 0 <= t_ramp_s < t_hold_s")
+        self.u0, self.u1, self.t0, self.t1 = float(u0_mps), float(u1_mps), float(t_ramp_s), float(t_hold_s)
+
+    def __call__(self, t_s: float) -> float:
+        return float(np.interp(t_s, [self.t0, self.t1], [self.u0, self.u1]))
+
+
+def kick_times(first_s: float, every_s: float, until_s: float) -> list[float]:
+    """Kick instants (simulated s): first_s, first_s + every_s, ... before until_s."""
+    return [float(t) for t in np.arange(first_s, until_s, every_s)]
+
+
+def onset(time_s, twist_rad, kicks_s, every_s: float, probe_s: float = 0.5):
+    """First kick interval whose tip-twist response grows: the half peak-to-peak over the last
+    probe_s s before the next kick exceeds that over the first probe_s s after the kick. An interval
+    with no motion at all after its kick (the kick not applied yet, e.g. while the node starts) is
+    skipped. Returns (kick time s, early amplitude rad, late amplitude rad) or None."""
+    t, y = np.asarray(time_s), np.asarray(twist_rad)
+    for k in kicks_s:
+        early = y[(t >= k) & (t < k + probe_s)]
+        late = y[(t >= k + every_s - probe_s) & (t < k + every_s)]
+        if early.size > 10 and late.size > 10 and 0.0 < np.ptp(early) < np.ptp(late):
+            return k, 0.5 * float(np.ptp(early)), 0.5 * float(np.ptp(late))
+    return None
+
+
+def _child_env() -> dict:
+    env = {k: v for k, v in os.environ.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env.setdefault("CI", "1")   # no rerun analytics
+    return env
+
+
+def _available(module: str) -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec(module) is not None
+
+
+def _stop(proc: subprocess.Popen | None, name: str, timeout_s: float = 20.0) -> int | None:
+    if proc is None or proc.poll() is not None:
+        return None if proc is None else proc.returncode
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout_s)
+    except subprocess.TimeoutExpired:
+        print(f"demo: {name} did not stop in {timeout_s} s; killing it", file=sys.stderr)
+        proc.kill()
+        return proc.wait()
+
+
+def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: bool, rerun: bool) -> dict:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64
+    from std_srvs.srv import SetBool, Trigger
+
+    from wing_sim_msgs_py import conversions as cv
+    from wing_sim_msgs_py import qos, topics
+
+    schedule = AirspeedSchedule()
+    every_s = 2.0
+    kicks = kick_times(1.0, every_s, schedule.t1)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    bag_dir, rrd_path = out_dir / "bag", out_dir / "wing_sim.rrd"
+    if bag_dir.exists():
+        shutil.rmtree(bag_dir)
+    rrd_path.unlink(missing_ok=True)
+    env = _child_env()
+    node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(ROOT / "config" / "wing_sim.yaml"),
+                "-p", f"real_time_factor:={float(real_time_factor)}", "-p", f"initial_airspeed:={schedule(0.0)}",
+                "-p", "start_paused:=true", "-p", "diagnostics_rate_hz:=2.0"]
+    if rerun:
+        node_cmd += ["-p", f"rerun:=save:{rrd_path}"]
+    fq = lambda e: topics.fully_qualified(e)
+
+    rclpy.init()
+    driver = rclpy.create_node("wing_sim_demo")
+    airspeed_pub = driver.create_publisher(Float64, fq(topics.AIRSPEED), qos.profile(topics.AIRSPEED))
+    kick = driver.create_client(Trigger, fq(topics.KICK))
+    pause = driver.create_client(SetBool, fq(topics.PAUSE))
+    lock = threading.Lock()
+    samples: list[tuple[float, float, float, float]] = []   # t, airspeed, twist, deflection
+    latest = {"t": -1.0, "airspeed": float("nan"), "twist": 0.0, "deflection": 0.0}
+
+    def on_tip(msg):
+        s = cv.tip_state_from_msg(msg)
+        with lock:
+            latest.update(t=s.time_s, twist=s.tip_twist_rad, deflection=s.tip_deflection_m)
+            samples.append((s.time_s, latest["airspeed"], s.tip_twist_rad, s.tip_deflection_m))
+
+    def on_inputs(msg):
+        a = cv.applied_inputs_from_msg(msg)
+        with lock:
+            latest["airspeed"] = a.airspeed_mps
+
+    driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"))
+    driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording"))
+    executor = SingleThreadedExecutor()
+    executor.add_node(driver)
+    procs: dict[str, subprocess.Popen] = {}
+    result: dict = {}
+    try:
+        print(f"demo: starting wing_sim_node (real_time_factor {real_time_factor}, paused until everyone is connected)")
+        procs["node"] = subprocess.Popen(node_cmd, env=env, cwd=str(ROOT))
+        if record:
+            procs["recorder"] = subprocess.Popen([sys.executable, "-m", "wing_sim.ros.recorder", "-o", str(bag_dir)],
+                                                 env=env, cwd=str(ROOT))
+        subscribers = 2 if record else 1
+        deadline = time.monotonic() + 60.0
+        while not (pause.service_is_ready() and kick.service_is_ready()
+                   and driver.count_subscribers(fq(topics.TIP_STATE)) >= subscribers
+                   and driver.count_subscribers(fq(topics.DIAGNOSTICS)) >= subscribers - 1
+                   and airspeed_pub.get_subscription_count() > 0):
+            executor.spin_once(timeout_sec=0.05)
+            for name, proc in procs.items():
+                if proc.poll() is not None:
+                    raise RuntimeError(f"{name} exited with code {proc.returncode} during start-up")
+            if time.monotonic() > deadline:
+                raise RuntimeError("the node/recorder did not come up within 60 s")
+        time.sleep(0.3)   # let the recorder's subscriptions match every topic
+        future = pause.call_async(SetBool.Request(data=False))
+        executor.spin_until_future_complete(future, 10.0)
+        print(f"demo: running {duration_s:.0f} s of simulated time: 25 m/s, ramp to 36 m/s over 5..40 s, hold; kicks every 2 s")
+        wall0 = time.monotonic()
+        next_kick, last_cmd, last_print = 0, None, -10.0
+        while True:
+            executor.spin_once(timeout_sec=0.01)
+            with lock:
+                t = latest["t"]
+            if t >= duration_s:
+                break
+            if procs["node"].poll() is not None:
+                raise RuntimeError(f"wing_sim_node exited with code {procs['node'].returncode}")
+            command = round(schedule(max(t, 0.0)), 3)
+            if command != last_cmd:
+                airspeed_pub.publish(cv.airspeed_msg(command))
+                last_cmd = command
+            if next_kick < len(kicks) and t >= kicks[next_kick]:
+                kick.call_async(Trigger.Request())
+                next_kick += 1
+            if t - last_print >= 10.0 and np.isfinite(latest["airspeed"]):
+                last_print = t
+                with lock:
+                    print(f"demo: t = {t:5.1f} s  airspeed {latest['airspeed']:.2f} m/s  tip twist {np.degrees(latest['twist']):+6.2f} deg"
+                          f"  tip deflection {latest['deflection']:+.3f} m", flush=True)
+        wall = time.monotonic() - wall0
+        future = pause.call_async(SetBool.Request(data=True))
+        executor.spin_until_future_complete(future, 10.0)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        result["wall_time_s"] = round(wall, 2)
+    finally:
+        codes = {name: _stop(procs.get(name), name) for name in ("recorder", "node")}
+        executor.shutdown(1.0)
+        driver.destroy_node()
+        rclpy.try_shutdown()
+    result["exit_codes"] = codes
+    with lock:
+        data = np.array(samples).reshape(-1, 4)
+    order = np.argsort(data[:, 0])
+    data = data[order]
+    result.update(summarize(data, schedule, kicks, every_s, duration_s))
+    if record and bag_dir.exists():
+        result["bag"] = str(bag_dir)
+        try:
+            from wing_sim.bags.tools import analyze_lco
+
+            lco = analyze_lco(bag_dir, window_fraction=8.0 / duration_s)
+            result["bag_lco"] = {k: lco[k] for k in ("lco", "decayed", "final_time_s", "samples", "missing_samples") if k in lco}
+        except Exception as exc:  # the summary still stands on the received data
+            result["bag_lco_error"] = f"{type(exc).__name__}: {exc}"
+    if rerun and rrd_path.exists():
+        result["rrd"] = str(rrd_path)
+    return result
+
+
+def summarize(data: np.ndarray, schedule: AirspeedSchedule, kicks, every_s: float, duration_s: float) -> dict:
+    """Onset and LCO amplitudes from received samples (columns t, airspeed, twist, deflection)."""
+    from wing_sim.analysis.flutter import flutter_analysis
+    from wing_sim.dynamics.simulator import Simulator, simulate
+
+    t, u, twist, deflection = data.T if data.size else (np.zeros(0),) * 4
+    sim = Simulator.from_params()
+    linear = flutter_analysis(sim.model, track=False)
+    out = {"samples_received": int(t.size), "final_time_s": float(t[-1]) if t.size else 0.0,
+           "linear_flutter_speed_mps": linear.flutter_speed_mps,
+           "linear_flutter_frequency_rad_s": linear.flutter_frequency_rad_s,
+           "linear_divergence_speed_mps": linear.divergence_speed_mps}
+    found = onset(t, twist, kicks, every_s)
+    if found is not None:
+        k, early, late = found
+        out["onset"] = {"kick_time_s": k, "interval_s": [k, k + every_s],
+                        "airspeed_mps": [round(schedule(k), 3), round(schedule(k + every_s), 3)],
+                        "twist_amplitude_after_kick_rad": early, "twist_amplitude_before_next_kick_rad": late}
+    window = t >= duration_s - 8.0
+    if np.count_nonzero(window) > 100:
+        out["lco"] = {"window_s": [round(duration_s - 8.0, 3), round(float(t[-1]), 3)], "airspeed_mps": float(np.median(u[window])),
+                      "tip_twist_amplitude_deg": float(np.degrees(0.5 * np.ptp(twist[window]))),
+                      "tip_deflection_amplitude_m": float(0.5 * np.ptp(deflection[window]))}
+    offline = simulate(sim.model, 12.0, schedule.u1, kick_tip_velocity_mps=0.5, sample_dt_s=0.001)
+    w = offline.time_s >= 4.0
+    out["offline_lco"] = {"airspeed_mps": schedule.u1, "window_s": [4.0, 12.0],
+                          "tip_twist_amplitude_deg": float(np.degrees(0.5 * np.ptp(offline.tip_twist_rad[w]))),
+                          "tip_deflection_amplitude_m": float(0.5 * np.ptp(offline.tip_deflection_m[w]))}
+    return out
+
+
+def print_summary(result: dict) -> None:
+    print("\n=== wing_sim demo summary ===")
+    print(f"linear flutter speed {result['linear_flutter_speed_mps']:.2f} m/s "
+          f"({result['linear_flutter_frequency_rad_s']:.2f} rad/s), divergence {result['linear_divergence_speed_mps']:.2f} m/s")
+    o = result.get("onset")
+    if o:
+        (t0, t1), (u0, u1) = o["interval_s"], o["airspeed_mps"]
+        print(f"first kick response that grew: t = {t0:.0f}..{t1:.0f} s, airspeed "
+              f"{u0:.2f}..{u1:.2f} m/s (tip twist {np.degrees(o['twist_amplitude_after_kick_rad']):.3f} -> "
+              f"{np.degrees(o['twist_amplitude_before_next_kick_rad']):.3f} deg; a heuristic: near flutter the "
+              "kicks pile up and it can fire below the linear flutter speed)")
+    else:
+        print("flutter onset: not seen (every kick decayed)")
+    lco, ref = result.get("lco"), result["offline_lco"]
+    if lco:
+        print(f"LCO at {lco['airspeed_mps']:.2f} m/s over t = {lco['window_s'][0]:.0f}..{lco['window_s'][1]:.0f} s: "
+              f"tip twist amplitude {lco['tip_twist_amplitude_deg']:.2f} deg, tip deflection {lco['tip_deflection_amplitude_m']:.3f} m")
+    print(f"offline library run (wing_sim.dynamics.simulator.simulate) at {ref['airspeed_mps']:.1f} m/s: tip twist {ref['tip_twist_amplitude_deg']:.2f} deg, "
+          f"tip deflection {ref['tip_deflection_amplitude_m']:.3f} m")
+    bag = result.get("bag_lco", {}).get("lco")
+    if bag:
+        print(f"from the bag (wing_sim.bags.tools.analyze_lco): tip twist {bag['tip_twist_amplitude_deg']:.2f} deg, "
+              f"tip deflection {bag['tip_deflection_amplitude_m']:.3f} m, {bag['frequency_hz']:.3f} Hz")
+    elif "bag_lco_error" in result:
+        print(f"bag analysis failed: {result['bag_lco_error']}")
+    print(f"received {result['samples_received']} tip states up to t = {result['final_time_s']:.2f} s "
+          f"in {result.get('wall_time_s', float('nan')):.1f} s wall")
+    for key in ("bag", "rrd"):
+        if key in result:
+            print(f"{key}: {result[key]}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="wing_sim_demo", description=__doc__.split("\n")[0])
+    parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
+    parser.add_argument("--real-time-factor", type=float, default=0.0, help="0 = as fast as possible (default)")
+    parser.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    parser.add_argument("--no-record", action="store_true", help="do not run wing_sim_recorder")
+    parser.add_argument("--no-rerun", action="store_true", help="do not write the rerun recording")
+    args = parser.parse_args(argv)
+    if not args.duration > 40.0:
+        parser.error("--duration must be > 40 s (the ramp ends at 40 s)")
+    record = not args.no_record and _available("wing_sim.ros.recorder")
+    rerun = not args.no_rerun and _available("wing_sim.viz.rerun_stream")
+    if not args.no_record and not record:
+        print("demo: wing_sim.ros.recorder not available: no bag recorded")
+    if not args.no_rerun and not rerun:
+        print("demo: wing_sim.viz.rerun_stream not available: no .rrd written")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("CI", "1")
+    out = Path(args.out)
+    result = run_demo(out, args.duration, args.real_time_factor, record, rerun)
+    (out / "summary.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
+    print_summary(result)
+    print(f"summary: {out / 'summary.json'}")
+    ok = result.get("lco") is not None and all(c in (0, None) for c in result["exit_codes"].values())
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,492 @@
+"""wing_sim_node: the aeroelastic model in a ROS 2 graph, stepped at a fixed rate in real time.
+
+A thin layer over `wing_sim.dynamics.simulator.Simulator` (INTERFACES.md "Node", docs/ros_interface.md):
+every tick advances simulated time by exactly 1/rate_hz s; ticks are paced against an ABSOLUTE
+wall-clock schedule (tick k is due at t0 + k / (rate_hz * real_time_factor)), so a late wake-up runs
+the ticks it owes (at most `max_catchup_ticks` per wake-up) instead of losing them; a backlog
+longer than `max_lag_s` re-anchors the schedule (counted: simulated time then falls behind the wall
+clock, never skips). real_time_factor 0 runs as fast as possible.
+
+Everything runs on ONE thread: the loop `WingSimNode.run` waits on the executor until the next
+tick is due (so subscriptions, services and parameter changes run between ticks, never during
+one), then runs the due ticks. Commands apply at the next tick; bad inputs are refused (or flaps
+saturated), counted and logged with a throttle; a non-finite or invalid model state holds the
+node in an ERROR diagnostic state until ~/reset.
+
+Names, QoS and message layouts come from wing_sim_msgs_py only.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64, Float64MultiArray
+from std_srvs.srv import SetBool, Trigger
+
+from wing_sim_msgs_py import conversions as cv
+from wing_sim_msgs_py import qos, topics
+
+from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
+from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
+from wing_sim.realtime.parameters import (AERO_MODELS, PARAMETER_TABLE, REBUILD_PARAMETERS, build_simulator,
+                                          linear_stability_speeds, validate_parameters)
+
+__all__ = ["WingSimNode", "run_node", "main"]
+
+
+@dataclass
+class TimingLog:
+    """Per-tick record kept when `WingSimNode(record_timing=True)` (for bench/node_timing.py):
+    wall time at tick completion (s), scheduled wall time of the tick (s), Simulator.step compute
+    time (s, wall clock; step_cpu_s: the stepping thread's CPU time, which leaves out preemption by
+    other threads and processes), whole tick time with publishing (s), ticks of the wake-up the
+    tick belonged to."""
+
+    done_s: list = field(default_factory=list)
+    scheduled_s: list = field(default_factory=list)
+    step_s: list = field(default_factory=list)
+    step_cpu_s: list = field(default_factory=list)
+    tick_s: list = field(default_factory=list)
+    batch: list = field(default_factory=list)
+
+
+class WingSimNode(Node):
+    """The `wing_sim` node. Construct after rclpy.init(); drive with `run()` (or `run(until=...)`)."""
+
+    def __init__(self, node_name: str = topics.NODE_NAME, *, record_timing: bool = False, **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        self._declare_parameters()
+        values = self._parameter_values()
+        reason = validate_parameters(values)
+        if reason:
+            raise ValueError(f"wing_sim: invalid parameters: {reason}")
+        self._values = values
+        self._sim = build_simulator(values)          # raises with the library's message on a bad wing etc.
+        self._rerun_segment = 0                       # saved recording n of this run: PATH, then name.n.rrd
+        self._closed_rerun: list = []                 # ended recordings whose footer may still be written
+        self._rerun = self._open_rerun(values)
+        self.counters = InputCounters()
+        self.timing = TimingLog() if record_timing else None
+        self._step_stats = RingStats()
+        self._lag_stats = RingStats()
+        self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
+        self._paused = bool(values["start_paused"])
+        self._error: str | None = None
+        self._kick_pending = 0.0
+        self._stop = False
+        self._reset_inputs()
+        self._model_changed()
+
+        self._pub = {e.name: self.create_publisher(cv.message_class(e.type), e.name, qos.profile(e))
+                     for e in topics.PUBLICATIONS if e is not topics.CLOCK}
+        self._clock_pub = None
+        self._set_clock_publisher(values["publish_clock"])
+        self.create_subscription(Float64, topics.AIRSPEED.name, self._on_airspeed, qos.profile(topics.AIRSPEED))
+        self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
+                                 qos.profile(topics.CONTROL_SURFACES))
+        self.create_service(Trigger, topics.RESET.name, self._on_reset)
+        self.create_service(SetBool, topics.PAUSE.name, self._on_pause)
+        self.create_service(Trigger, topics.KICK.name, self._on_kick)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._diag_window = (time.monotonic(), self._sim.state().time_s)
+        self.get_logger().info(
+            f"wing '{values['wing']}' {values['aero_model']} P={values['bending_modes']} Q={values['torsion_modes']}, "
+            f"{values['rate_hz']} Hz, real_time_factor {values['real_time_factor']}, {self._sim.n_flaps} flap(s)")
+
+    # ------------------------------------------------------------------ parameters
+    def _declare_parameters(self) -> None:
+        for name, (default, text, kind, rng) in PARAMETER_TABLE.items():
+            extra = {"rebuild": " (a change rebuilds the model and resets it)",
+                     "startup": " (start-up only)", "live": ""}[kind]
+            d = ParameterDescriptor(description=text + extra)
+            if rng is not None and isinstance(default, float):
+                d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
+            elif rng is not None and isinstance(default, int) and not isinstance(default, bool):
+                d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
+            if name == "airspeed_limits":
+                d.additional_constraints = "two values, 0 <= min < max, m/s"
+            if name == "aero_model":
+                d.additional_constraints = "one of " + ", ".join(AERO_MODELS)
+            self.declare_parameter(name, default, d)
+
+    def _parameter_values(self) -> dict:
+        out = {}
+        for name in PARAMETER_TABLE:
+            v = self.get_parameter(name).value
+            out[name] = list(v) if name == "airspeed_limits" else v
+        return out
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """Validate the whole would-be parameter set; rebuild the model if needed (on this thread,
+        between ticks); refuse with a reason if anything does not apply."""
+        new = dict(self._values)
+        for p in params:
+            if p.name not in PARAMETER_TABLE:
+                continue
+            new[p.name] = list(p.value) if p.name == "airspeed_limits" else p.value
+        changed = {k for k in PARAMETER_TABLE if new[k] != self._values[k]}
+        if not changed:
+            return SetParametersResult(successful=True)
+        reason = validate_parameters(new)
+        startup_only = sorted(k for k in changed if PARAMETER_TABLE[k][2] == "startup")
+        if reason is None and startup_only:
+            reason = f"{', '.join(startup_only)} can only be chosen at start-up; restart the node"
+        if reason is None and changed & set(REBUILD_PARAMETERS):
+            try:
+                sim = build_simulator(new)
+            except Exception as exc:  # any failure to build leaves the running model untouched
+                reason = f"model not rebuilt ({', '.join(sorted(changed & set(REBUILD_PARAMETERS)))}): {exc}"
+            else:
+                self._sim = sim
+                self._error = None
+                self._values = new
+                if self._rerun is not None:      # new modes and time from 0: a new recording, next file
+                    self._close_rerun(wait=False)
+                    self._rerun_segment += 1
+                    self._rerun = self._open_rerun(new)
+                self._reset_inputs()
+                self._model_changed()
+                self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
+        if reason is not None:
+            self.get_logger().warning(f"parameter change refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        self._values = new
+        if changed & {"real_time_factor", "max_catchup_ticks", "rate_hz"}:
+            old = self._pacer
+            self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
+            self._pacer.overruns, self._pacer.resyncs = old.overruns, old.resyncs
+            self._pacer.anchor(time.monotonic(), self._ticks)
+        if "publish_clock" in changed:
+            self._set_clock_publisher(new["publish_clock"])
+        if "airspeed_limits" in changed:
+            lo, hi = new["airspeed_limits"]
+            self._airspeed_target = float(np.clip(self._airspeed_target, lo, hi))
+        return SetParametersResult(successful=True)
+
+    def _set_clock_publisher(self, on: bool) -> None:
+        if on and self._clock_pub is None:
+            self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK))
+        elif not on and self._clock_pub is not None:
+            self.destroy_publisher(self._clock_pub)
+            self._clock_pub = None
+
+    # ------------------------------------------------------------------ model state helpers
+    @property
+    def simulator(self):
+        """The library Simulator this node steps (read-only use, e.g. by tests)."""
+        return self._sim
+
+    @property
+    def ticks(self) -> int:
+        return self._ticks
+
+    @property
+    def error(self) -> str | None:
+        """Why the node is in ERROR (None when it is not)."""
+        return self._error
+
+    def _reset_inputs(self) -> None:
+        u0 = float(self._values["initial_airspeed"])
+        self._airspeed_target = u0
+        self._airspeed = u0
+        self._airspeed_rate = 0.0
+        self._flap_command = np.zeros(self._sim.n_flaps)
+        self._kick_pending = 0.0
+        self._ticks = int(self._sim.state().ticks)
+
+    def _model_changed(self) -> None:
+        s_m, _, _ = self._sim.shape(2)
+        self._span_m = float(s_m[-1])
+        self._n_bending = int(self._values["bending_modes"])
+        self._flap_limits = np.asarray(self._sim.flap_limits_rad, dtype=float).ravel()
+        self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
+        if hasattr(self, "_pacer"):
+            self._pacer.anchor(time.monotonic(), self._ticks)
+
+    # ------------------------------------------------------------------ inputs
+    def _refuse(self, what: str, kind: str, reason: str) -> None:
+        getattr(self.counters, what)[kind] += 1
+        self.get_logger().warning(f"refused {what} command ({reason}); last valid command kept "
+                                  f"[{self.counters.rejected} refused so far]", throttle_duration_sec=1.0)
+
+    def _on_airspeed(self, msg: Float64) -> None:
+        value = cv.airspeed_from_msg(msg)
+        kind, reason = check_airspeed(value, self._values["airspeed_limits"])
+        if kind is not None:
+            self._refuse("airspeed", kind, reason)
+            return
+        self.counters.accepted_airspeed += 1
+        self._airspeed_target = value
+
+    def _on_control_surfaces(self, msg: Float64MultiArray) -> None:
+        kind, reason, command, saturated = check_flaps(cv.control_surfaces_from_msg(msg), self._sim.n_flaps,
+                                                       self._flap_limits)
+        if kind is not None:
+            self._refuse("flaps", kind, reason)
+            return
+        if saturated:
+            self.counters.flaps_saturated += 1
+            self.get_logger().warning(f"flap command saturated to +-{self._flap_limits.tolist()} rad",
+                                      throttle_duration_sec=1.0)
+        self.counters.accepted_flaps += 1
+        self._flap_command = command
+
+    # ------------------------------------------------------------------ services
+    def _on_reset(self, request, response):
+        self._sim.reset()
+        self._error = None
+        self._reset_inputs()
+        self._pacer.anchor(time.monotonic(), self._ticks)
+        response.success, response.message = True, f"reset to rest at {self._airspeed} m/s"
+        self.get_logger().info(response.message)
+        return response
+
+    def _on_pause(self, request, response):
+        was = self._paused
+        self._paused = bool(request.data)
+        if was and not self._paused:
+            self._pacer.anchor(time.monotonic(), self._ticks)   # resume without a catch-up burst
+        response.success = True
+        response.message = "paused" if self._paused else "running"
+        return response
+
+    def _on_kick(self, request, response):
+        if self._error is not None:
+            response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
+            return response
+        self._kick_pending = float(self._values["kick_tip_velocity"])
+        response.success, response.message = True, f"tip-velocity kick of {self._kick_pending} m/s at the next tick"
+        return response
+
+    # ------------------------------------------------------------------ stepping
+    def tick(self) -> bool:
+        """Advance the model by one tick (1/rate_hz s) with the current commands and publish.
+        Returns False (and enters ERROR) if the model cannot go on."""
+        sim = self._sim
+        dt = 1.0 / self._values["rate_hz"]
+        previous = self._airspeed
+        self._airspeed = slew(previous, self._airspeed_target, self._values["airspeed_slew_rate"] * dt)
+        self._airspeed_rate = (self._airspeed - previous) / dt
+        kick = self._kick_pending
+        self._kick_pending = 0.0
+        t0 = tick_start = time.perf_counter()
+        c0 = time.thread_time() if self.timing is not None else 0.0
+        try:
+            if kick:
+                sim.kick(tip_velocity_mps=kick)
+            sim.step(self._airspeed, self._flap_command)
+            step_s = time.perf_counter() - t0     # Simulator.step alone; reading the state out is publishing
+            step_cpu_s = time.thread_time() - c0 if self.timing is not None else 0.0
+            st = sim.state()
+        except Exception as exc:  # the model refused to go on: hold in ERROR, never crash
+            self._enter_error(f"model step failed: {type(exc).__name__}: {exc}")
+            return False
+        self._step_stats.add(step_s)
+        self._ticks += 1
+        if not st.valid:
+            self._enter_error(st.reason or "model state invalid")
+        if self._ticks % self._values["state_decimation"] == 0 or self._error:
+            self._publish_state(st, kick)
+        if self._clock_pub is not None:
+            self._clock_pub.publish(cv.clock_msg(st.time_s))
+        rate = self._values["shape_rate_hz"]
+        if rate > 0 and self._ticks % max(1, round(self._values["rate_hz"] / rate)) == 0:
+            s_m, v_m, _ = sim.shape(int(self._values["shape_points"]))
+            self._pub[topics.WING_SHAPE.name].publish(cv.wing_shape_msg(st.time_s, s_m, v_m))
+        if self._rerun is not None:
+            self._rerun.log_sim_state(st)    # buffered; draws the 3D wing at its own rate
+        if self.timing is not None:
+            self.timing.step_s.append(step_s)
+            self.timing.step_cpu_s.append(step_cpu_s)
+            self.timing.tick_s.append(time.perf_counter() - tick_start)
+        return self._error is None
+
+    def _publish_state(self, st, kick: float) -> None:
+        t = cv.stamp(st.time_s)   # one stamp shared by all state messages of the tick
+        pub = self._pub
+        pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
+            t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
+        pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, self._n_bending))
+        pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, self._span_m, st.tip_deflection_m, st.tip_twist_rad))
+        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, st.root_bending_moment_nm,
+                                                              st.root_torsion_nm))
+        pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
+            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick))
+
+    def _enter_error(self, reason: str) -> None:
+        if self._error is None:
+            self._error = reason
+            self.get_logger().error(f"simulation halted: {reason}; call ~/reset to continue")
+            self.publish_diagnostics()
+
+    # ------------------------------------------------------------------ diagnostics
+    def diagnostic_values(self) -> tuple[int, str, dict]:
+        """(level, message, values) of the current /diagnostics status."""
+        st = self._sim.state()
+        now = time.monotonic()
+        wall0, sim0 = self._diag_window
+        achieved = (st.time_s - sim0) / (now - wall0) if now > wall0 else float("nan")
+        self._diag_window = (now, st.time_s)
+        p50, p99, pmax = (1e6 * x for x in self._step_stats.percentiles())
+        l50, l99, lmax = (1e3 * x for x in self._lag_stats.percentiles())
+        values = {
+            "sim_time_s": st.time_s, "ticks": self._ticks, "rate_hz": self._values["rate_hz"],
+            "real_time_factor_set": self._values["real_time_factor"], "real_time_factor": achieved,
+            "step_time_us_p50": p50, "step_time_us_p99": p99, "step_time_us_max": pmax,
+            "lag_ms_p50": l50, "lag_ms_p99": l99, "lag_ms_max": lmax,
+            "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
+            "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
+            "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
+            "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
+            "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
+        }
+        values.update(self.counters.as_values())
+        if self._error is not None:
+            level, message = cv.ERROR, f"halted: {self._error} (call ~/reset)"
+        elif self.counters.rejected:
+            level, message = cv.WARN, f"running; {self.counters.rejected} input(s) refused"
+        elif self._airspeed > self._flutter_speed:
+            level, message = cv.WARN, (f"airspeed {self._airspeed:.2f} m/s above the linear flutter speed "
+                                       f"{self._flutter_speed:.2f} m/s (limit-cycle oscillation)")
+        else:
+            level, message = cv.OK, "paused" if self._paused else "running"
+        self._step_stats.clear()
+        self._lag_stats.clear()
+        return level, message, values
+
+    def publish_diagnostics(self) -> None:
+        level, message, values = self.diagnostic_values()
+        t = self._sim.state().time_s
+        self._pub[topics.DIAGNOSTICS.name].publish(cv.diagnostics_msg(t, level, message, values, node_name=self.get_name()))
+        if self._rerun is not None:
+            self._rerun.log_diagnostics(t, dict(values, level=level))
+
+    # ------------------------------------------------------------------ rerun (optional sink)
+    def _open_rerun(self, values: dict):
+        """The rerun stream of the `rerun` parameter (None when off)."""
+        if values["rerun"] == "off":
+            return None
+        from wing_sim.viz import rerun_stream
+
+        sink = rerun_stream.parse_sink(values["rerun"]).numbered(self._rerun_segment)
+        stream = rerun_stream.open_sink(sink, wing=self._sim.model.model, n_bending=values["bending_modes"],
+                                        n_torsion=values["torsion_modes"], exaggeration=values["rerun_exaggeration"])
+        if stream is not None and stream.viewer_url:
+            self.get_logger().info(f"rerun viewer: {stream.viewer_url}")
+        if stream is not None and sink.kind == "save":
+            self.get_logger().info(f"rerun: recording to {sink.path}")
+        return stream
+
+    def _close_rerun(self, wait: bool) -> None:
+        """End the rerun recording; a saved file gets its footer (rerun_stream.finish_rrd), in the
+        background when wait is False (a model rebuild: the loop must not stall)."""
+        stream, self._rerun = self._rerun, None
+        stream.close(wait=wait)
+        self._closed_rerun.append(stream)
+
+    def destroy_node(self):
+        if getattr(self, "_rerun", None) is not None:
+            self._close_rerun(wait=True)
+        for stream in getattr(self, "_closed_rerun", ()):
+            report = stream.wait_finished()
+            if report is not None:
+                self.get_logger().info(f"rerun: {stream.sink.path} closed: {report}")
+        return super().destroy_node()
+
+    # ------------------------------------------------------------------ the loop
+    def request_stop(self) -> None:
+        """Make `run` return after the current wake-up."""
+        self._stop = True
+
+    def run(self, until=None) -> None:
+        """Serve callbacks and run due ticks until shutdown, `request_stop()`, or `until(node)` is true
+        (checked after every wake-up). Returns normally on SIGINT/SIGTERM (rclpy's handlers)."""
+        executor = SingleThreadedExecutor(context=self.context)
+        executor.add_node(self)
+        priority = self._values["realtime_priority"]
+        if priority > 0 and not getattr(self, "_priority_set", False):
+            failure = set_realtime_priority(priority)
+            self._priority_set = True
+            if failure:
+                self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+        self._pacer.anchor(time.monotonic(), self._ticks)
+        next_diag = time.monotonic()
+        try:
+            while self.context.ok() and not self._stop:
+                now = time.monotonic()
+                running = not self._paused and self._error is None
+                wake = next_diag if not running else min(next_diag, self._pacer.next_deadline_s(self._ticks))
+                executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                now = time.monotonic()
+                if not self._paused and self._error is None:
+                    n = self._pacer.due(now, self._ticks)
+                    for _ in range(n):
+                        if not self.context.ok() or not self.tick():
+                            break
+                        done = time.monotonic()
+                        scheduled = self._pacer.scheduled_s(self._ticks)
+                        self._lag_stats.add(max(0.0, done - scheduled) if not self._pacer.free_running else 0.0)
+                        if self.timing is not None:
+                            self.timing.done_s.append(done)
+                            self.timing.scheduled_s.append(scheduled)
+                            self.timing.batch.append(n)
+                if now >= next_diag:
+                    self.publish_diagnostics()
+                    next_diag = now + 1.0 / self._values["diagnostics_rate_hz"]
+                if until is not None and until(self):
+                    break
+        except (ExternalShutdownException, KeyboardInterrupt):
+            pass
+        except Exception:
+            if self.context.ok():
+                raise
+            # a signal shut the context down mid-tick (rclpy's handler): the publish failed; just stop
+        finally:
+            executor.remove_node(self)
+            executor.shutdown(timeout_sec=0.1)
+
+
+def run_node(args=None) -> int:
+    """Run the node until SIGINT/SIGTERM; returns the exit code (2: refused parameters or wing)."""
+    rclpy.init(args=sys.argv if args is None else args)
+    node = None
+    try:
+        node = WingSimNode()
+        node.run()
+        return 0
+    except (ExternalShutdownException, KeyboardInterrupt):
+        return 0
+    except Exception as exc:  # bad parameters / wing file: one clear line, non-zero exit
+        if not rclpy.ok():
+            return 0          # shut down by a signal while starting
+        print(f"wing_sim_node: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def main(args=None) -> int:
+    """Entry point of `wing_sim_node` (ROS arguments: --ros-args --params-file config/wing_sim.yaml).
+
+    After the node, its publishers and the ROS context are shut down, the process ends with
+    os._exit: the interpreter's own teardown of the numerical and DDS libraries takes 0.3-1 s on
+    this machine and would break the 1 s stop budget; nothing of ours is left to flush by then."""
+    code = run_node(args)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+if __name__ == "__main__":
+    main()

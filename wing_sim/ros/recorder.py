@@ -1,0 +1,444 @@
+"""wing_sim_recorder: record the wing topics into a rosbag2 bag (MCAP storage, metadata.yaml).
+
+`ros2 bag` is not installable here, so this node does its job for the wing topics: it subscribes to
+them with raw (serialized) subscriptions, so the CDR payloads go into the bag exactly as the
+publisher's rmw serialized them (no re-serialization), and writes them with the `rosbags` library
+(rosbag2 format version 9, MCAP storage). The result opens with `ros2 bag info/play`, rosbags and the
+`mcap` package.
+
+Data path and its bounds:
+- executor thread: callback -> bounded queue (`queue_size` messages; when full the message is
+  dropped and counted, never buffered without bound);
+- writer thread: queue -> rosbags `Writer`; the open MCAP chunk is closed and flushed to the file at
+  least every `chunk_interval_s` seconds (and whenever it reaches 1 MiB), so a SIGKILL loses at most
+  the last interval plus what was still queued. `wing-sim bag recover` rebuilds a complete bag from
+  what such a file holds (wing_sim.bags.tools.recover_bag).
+- SIGINT/SIGTERM: stop spinning, take every message already delivered to the subscriptions, write
+  the queue out, close the bag (MCAP summary + footer) and write metadata.yaml, exit 0.
+
+Message timestamps (bag/log time) are the rmw reception times (system clock, ns since the epoch), as
+`ros2 bag record` stores them; with `use_sim_time` they are the node's /clock time instead.
+"""
+from __future__ import annotations
+
+import argparse
+import queue
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from datetime import datetime
+from pathlib import Path
+from typing import Sequence
+
+from wing_sim_msgs_py import topics
+
+__all__ = ["TopicSpec", "resolve_topics", "BagWriter", "WriterStats", "record", "main"]
+
+DEFAULT_QUEUE_SIZE = 20_000
+DEFAULT_CHUNK_INTERVAL_S = 0.5
+_RECORDER_NODE_NAME = "wing_sim_recorder"
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """A topic to record: fully-qualified name, ROS type string, the wing_sim endpoint it is."""
+
+    name: str
+    type: str
+    endpoint: topics.Endpoint
+
+
+def resolve_topics(requested: Sequence[str] | None = None, node_name: str = topics.NODE_NAME,
+                   namespace: str = "/") -> list[TopicSpec]:
+    """The wing topics to record, fully qualified against the wing node's name and namespace.
+
+    `requested` entries may be the contract's names (`~/tip_state`, `/diagnostics`), bare names
+    (`tip_state`, `diagnostics`) or fully-qualified names (`/wing_sim/tip_state`); None or empty means
+    every topic of `topics.RECORDED_TOPICS` (commands, states, shape, /diagnostics, /clock).
+    Raises ValueError naming an entry that is not a wing topic.
+    """
+    by_key: dict[str, topics.Endpoint] = {}
+    for endpoint in topics.RECORDED_TOPICS:
+        full = topics.fully_qualified(endpoint.name, node_name, namespace)
+        for key in (endpoint.name, full, endpoint.name.removeprefix("~/").lstrip("/")):
+            by_key.setdefault(key, endpoint)
+    chosen = list(topics.RECORDED_TOPICS) if not requested else []
+    for name in requested or ():
+        try:
+            endpoint = by_key[name]
+        except KeyError:
+            known = ", ".join(e.name.removeprefix("~/").lstrip("/") for e in topics.RECORDED_TOPICS)
+            raise ValueError(f"topics: {name!r} is not a wing_sim topic (known: {known})") from None
+        if endpoint not in chosen:
+            chosen.append(endpoint)
+    return [TopicSpec(topics.fully_qualified(e.name, node_name, namespace), e.type, e) for e in chosen]
+
+
+# ----------------------------------------------------------------------------- the bag writer (no ROS)
+
+@dataclass
+class WriterStats:
+    """What a BagWriter did: messages written per topic, messages dropped because the queue was full,
+    chunks flushed to the file."""
+
+    written: dict = field(default_factory=dict)
+    dropped: int = 0
+    flushes: int = 0
+
+    @property
+    def total(self) -> int:
+        return sum(self.written.values())
+
+
+class BagWriter:
+    """Thread-backed rosbag2 (MCAP, version 9) writer fed through a bounded queue.
+
+    `add_topic(name, type, qos)` then `put(name, t_ns, cdr_bytes)` from any thread (non-blocking; False
+    and a drop count when the queue is full); `close()` writes everything queued, closes the bag
+    (summary, footer, metadata.yaml) and returns WriterStats. The path must not exist.
+    """
+
+    _STOP = object()
+
+    def __init__(self, path, queue_size: int = DEFAULT_QUEUE_SIZE,
+                 chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S, custom_data: dict | None = None):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        if queue_size < 1:
+            raise ValueError(f"queue_size must be >= 1, got {queue_size}")
+        if not chunk_interval_s > 0:
+            raise ValueError(f"chunk_interval_s must be > 0 s, got {chunk_interval_s}")
+        self.path = Path(path)
+        if self.path.exists():
+            raise ValueError(f"output: {self.path} exists already (a bag is never overwritten)")
+        self.chunk_interval_s = float(chunk_interval_s)
+        self.stats = WriterStats()
+        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        for key, value in (custom_data or {}).items():
+            self._writer.set_custom_data(str(key), str(value))
+        self._writer.open()
+        self._connections: dict[str, object] = {}
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
+        self._thread.start()
+
+    def add_topic(self, name: str, msgtype: str, offered_qos: Sequence = ()) -> None:
+        """Declare a topic before its first put (in queue order; `offered_qos`: rosbags Qos list)."""
+        self._queue.put(("topic", name, msgtype, tuple(offered_qos)))
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Add a metadata.yaml custom_data entry (in queue order; any thread)."""
+        self._queue.put(("custom", str(key), str(value)))
+
+    def put(self, name: str, t_ns: int, data: bytes) -> bool:
+        """Queue one serialized message; False (and counted as dropped) if the queue is full."""
+        try:
+            self._queue.put_nowait(("msg", name, t_ns, data))
+            return True
+        except queue.Full:
+            self.stats.dropped += 1
+            return False
+
+    def close(self) -> WriterStats:
+        """Write out the queue, close the bag and write metadata.yaml; re-raises a writer error."""
+        self._queue.put(self._STOP)
+        self._thread.join()
+        if self._error is not None:
+            raise RuntimeError(f"writing {self.path} failed: {self._error}") from self._error
+        return self.stats
+
+    # -- writer thread
+    def _run(self) -> None:
+        from rosbags.typesys import Stores, get_typestore
+
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        last_flush = time.monotonic()
+        try:
+            while True:
+                try:
+                    item = self._queue.get(timeout=self.chunk_interval_s)
+                except queue.Empty:
+                    item = None
+                if item is self._STOP:
+                    break
+                if item is not None:
+                    self._handle(item, typestore)
+                if time.monotonic() - last_flush >= self.chunk_interval_s:
+                    self._flush_chunk()
+                    last_flush = time.monotonic()
+            self._writer.set_custom_data("wing_sim.dropped_messages", str(self.stats.dropped))
+            self._writer.close()
+        except BaseException as exc:  # noqa: BLE001 - reported by close()
+            self._error = exc
+            try:
+                self._writer.abort()
+            except Exception:  # noqa: BLE001
+                pass
+
+    def _handle(self, item, typestore) -> None:
+        if item[0] == "custom":
+            self._writer.set_custom_data(item[1], item[2])
+            return
+        if item[0] == "topic":
+            _, name, msgtype, qos = item
+            if name not in self._connections:
+                self._connections[name] = self._writer.add_connection(
+                    name, msgtype, typestore=typestore, offered_qos_profiles=list(qos))
+                self.stats.written[name] = 0
+            return
+        _, name, t_ns, data = item
+        self._writer.write(self._connections[name], t_ns, data)
+        self.stats.written[name] += 1
+
+    def _flush_chunk(self) -> None:
+        """Close the open MCAP chunk and flush the file, so the data on disk survives a SIGKILL.
+
+        Uses the rosbags 0.11 MCAP storage object (`Writer.storage`: `close_chunk()`, `chunk.bio`,
+        `bio`); on another storage layout it does nothing (the 1 MiB chunks still get written).
+        """
+        storage = self._writer.storage
+        chunk = getattr(storage, "chunk", None)
+        if chunk is None or not hasattr(storage, "close_chunk") or chunk.bio.tell() == 0:
+            return
+        storage.close_chunk()
+        storage.bio.flush()
+        self.stats.flushes += 1
+
+
+# ----------------------------------------------------------------------------- the ROS node
+
+def _offered_qos(node, topic: str) -> list:
+    """QoS profiles the publishers of `topic` offer, as rosbags Qos (what ros2 bag stores)."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
+                                    QosTime)
+
+    def qtime(duration) -> QosTime:
+        sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)
+        return QosTime(sec, nsec)
+
+    out = []
+    for info in node.get_publishers_info_by_topic(topic):
+        q = info.qos_profile
+        out.append(Qos(QosHistory(int(q.history)), int(q.depth), QosReliability(int(q.reliability)),
+                       QosDurability(int(q.durability)), qtime(q.deadline), qtime(q.lifespan),
+                       QosLiveliness(int(q.liveliness)), qtime(q.liveliness_lease_duration),
+                       bool(q.avoid_ros_namespace_conventions)))
+    return out
+
+
+def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEUE_SIZE,
+           chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S, use_sim_time: bool = False,
+           duration_s: float | None = None, ros_args: Sequence[str] = (), node_name: str = topics.NODE_NAME,
+           namespace: str = "/", log=print) -> WriterStats:
+    """Record `specs` into a new bag at `output` until SIGINT/SIGTERM (or `duration_s` wall seconds).
+
+    When the first message arrives the wing_sim node (node_name in namespace) is asked for its
+    RECORDED_PARAMETERS, stored in custom_data.
+
+    Initialises rclpy with its signal handlers off and installs its own for SIGINT and SIGTERM, so a
+    signal ends the recording cleanly: messages already delivered are taken, the queue is written
+    out and the bag is closed. Returns the writer's statistics.
+    """
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.parameter import Parameter
+    from rclpy.signals import SignalHandlerOptions
+
+    from wing_sim_msgs_py import conversions, qos
+
+    if not specs:
+        raise ValueError("topics: nothing to record")
+    stop = threading.Event()
+    counts = _Counts()
+
+    def on_signal(signum, _frame):
+        if not stop.is_set():
+            counts.at_stop = counts.received
+        stop.set()
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    context = rclpy.Context()
+    rclpy.init(args=["--ros-args", *ros_args] if ros_args else None, context=context,
+               signal_handler_options=SignalHandlerOptions.NO)
+    writer = None
+    node = None
+    try:
+        node = rclpy.create_node(_RECORDER_NODE_NAME, context=context,
+                                 parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        writer = BagWriter(output, queue_size=queue_size, chunk_interval_s=chunk_interval_s,
+                           custom_data={"wing_sim.ros.recorder": "wing_sim_recorder",
+                                        "wing_sim.topics": ",".join(s.name for s in specs)})
+        clock = node.get_clock()
+        for spec in specs:
+            _subscribe(node, writer, spec, conversions.message_class(spec.type),
+                       qos.profile("recording"), clock if use_sim_time else None, counts)
+        probe = _ParameterProbe(node, writer, node_name, namespace)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        log(f"wing_sim_recorder: recording {len(specs)} topics to {writer.path} "
+            f"({', '.join(s.name for s in specs)})")
+        end = None if duration_s is None else time.monotonic() + duration_s
+        while not stop.is_set() and (end is None or time.monotonic() < end):
+            executor.spin_once(timeout_sec=0.05)
+            if counts.received:   # the wing node is up: ask once for its set-up
+                probe.poll()
+        if counts.at_stop is None:
+            counts.at_stop = counts.received
+        _drain(executor, counts)
+        for sub in list(node.subscriptions):
+            node.destroy_subscription(sub)
+        stats = writer.close()
+        writer = None
+        log(f"wing_sim_recorder: wrote {stats.total} messages to {output} "
+            f"({counts.at_stop} received before the stop request, {stats.dropped} dropped, "
+            f"{stats.flushes} chunk flushes)")
+        return stats
+    finally:
+        if writer is not None:  # an exception on the way: still close what was written
+            try:
+                writer.close()
+            except Exception:  # noqa: BLE001
+                pass
+        if node is not None:
+            node.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+RECORDED_PARAMETERS = ("wing", "aero_model", "bending_modes", "torsion_modes", "rate_hz", "real_time_factor",
+                       "nonlinear_stiffness", "nonlinear_inertia", "structural_damping")
+"""Parameters of the wing_sim node stored in the bag's custom_data as `wing_sim.param.<name>`
+(`wing-sim bag rrd` draws the wing from `wing` and the modal_state joint counts)."""
+
+
+class _ParameterProbe:
+    """Asks the wing_sim node once for RECORDED_PARAMETERS (asynchronously) as soon as its parameter
+    service is discovered, for up to `patience_s` after the first poll; the answer goes into the
+    writer's custom_data. Never blocks the recording."""
+
+    def __init__(self, node, writer: BagWriter, node_name: str, namespace: str, patience_s: float = 10.0):
+        from rcl_interfaces.srv import GetParameters
+
+        self._writer = writer
+        self._request = GetParameters.Request(names=list(RECORDED_PARAMETERS))
+        self._client = node.create_client(GetParameters, topics.fully_qualified("~/get_parameters", node_name, namespace))
+        self._patience_s = patience_s
+        self._deadline = None
+        self.done = False
+
+    def poll(self) -> None:
+        if self.done:
+            return
+        now = time.monotonic()
+        self._deadline = self._deadline or now + self._patience_s
+        if self._client.service_is_ready():
+            self._client.call_async(self._request).add_done_callback(self._store)
+            self.done = True
+        elif now > self._deadline:
+            self.done = True
+
+    def _store(self, future) -> None:
+        from rclpy.parameter import parameter_value_to_python
+
+        try:
+            values = future.result().values
+        except Exception:  # noqa: BLE001 - provenance only; never stop a recording for it
+            return
+        for name, value in zip(RECORDED_PARAMETERS, values):
+            python = parameter_value_to_python(value)
+            if python is not None:
+                self._writer.set_custom_data(f"wing_sim.param.{name}", str(python))
+
+
+@dataclass
+class _Counts:
+    received: int = 0              # messages taken by the subscriptions so far
+    at_stop: int | None = None     # ... when SIGINT/SIGTERM (or the duration) ended the recording
+
+
+def _subscribe(node, writer: BagWriter, spec: TopicSpec, msg_class, profile, sim_clock, counts: _Counts) -> None:
+    """Raw subscription writing (reception time, CDR bytes) into the writer; the topic is declared to
+    the writer (with the publishers' offered QoS) at its first message."""
+    declared = [False]
+
+    def callback(data, info):
+        if not declared[0]:
+            writer.add_topic(spec.name, spec.type, _offered_qos(node, spec.name))
+            declared[0] = True
+        t_ns = sim_clock.now().nanoseconds if sim_clock is not None else info["received_timestamp"]
+        counts.received += 1
+        writer.put(spec.name, t_ns, data)
+
+    node.create_subscription(msg_class, spec.name, callback, profile, raw=True)
+
+
+def _drain(executor, counts: _Counts, timeout_s: float = 5.0) -> None:
+    """Spin without waiting until no more messages are taken (or timeout_s): takes what the rmw had
+    already delivered when the stop request came."""
+    end = time.monotonic() + timeout_s
+    idle = 0
+    while idle < 3 and time.monotonic() < end:
+        before = counts.received
+        executor.spin_once(timeout_sec=0.0)
+        idle = idle + 1 if counts.received == before else 0
+
+
+def _default_output() -> str:
+    return datetime.now().strftime("wing_sim_%Y_%m_%d-%H_%M_%S")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="wing_sim_recorder",
+        description="Record wing_sim topics into a rosbag2 bag (MCAP storage). SIGINT/SIGTERM close it.")
+    parser.add_argument("-o", "--output", default=None,
+                        help="bag directory to create (must not exist; default wing_sim_YYYY_MM_DD-HH_MM_SS)")
+    parser.add_argument("--topics", nargs="+", default=None, metavar="TOPIC",
+                        help="wing topics to record (e.g. tip_state modal_state /diagnostics); default all")
+    parser.add_argument("--node-name", default=topics.NODE_NAME, help="name of the wing_sim node (resolves ~/ topics)")
+    parser.add_argument("--namespace", default="/", help="namespace of the wing_sim node")
+    parser.add_argument("--queue-size", type=int, default=DEFAULT_QUEUE_SIZE,
+                        help=f"bounded message queue between DDS and the file (default {DEFAULT_QUEUE_SIZE})")
+    parser.add_argument("--chunk-interval", type=float, default=DEFAULT_CHUNK_INTERVAL_S, metavar="S",
+                        help="close and flush an MCAP chunk at least this often, s: bounds SIGKILL losses "
+                             f"(default {DEFAULT_CHUNK_INTERVAL_S})")
+    parser.add_argument("--use-sim-time", action="store_true", help="stamp messages with /clock time")
+    parser.add_argument("--duration", type=float, default=None, metavar="S",
+                        help="stop after S wall-clock seconds (default: until SIGINT/SIGTERM)")
+    parser.add_argument("--list", action="store_true", help="print the recordable topics and exit")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Console entry point `wing_sim_recorder` (ROS arguments after --ros-args are passed to rclpy)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    ros_args: list[str] = []
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        argv, ros_args = argv[:i], [a for a in argv[i + 1:] if a != "--ros-args"]
+    args = _parser().parse_args(argv)
+    try:
+        specs = resolve_topics(args.topics, args.node_name, args.namespace)
+        if args.list:
+            for spec in specs:
+                print(f"{spec.name}\t{spec.type}")
+            return 0
+        if args.duration is not None and not args.duration > 0:
+            raise ValueError(f"duration must be > 0 s, got {args.duration}")
+        record(args.output or _default_output(), specs, queue_size=args.queue_size,
+               chunk_interval_s=args.chunk_interval, use_sim_time=args.use_sim_time,
+               duration_s=args.duration, ros_args=ros_args, node_name=args.node_name, namespace=args.namespace,
+               log=lambda text: print(text, file=sys.stderr, flush=True))
+    except ValueError as exc:
+        print(f"wing_sim_recorder: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
