@@ -347,3 +347,40 @@ def test_sigkill_loses_at_most_the_open_chunk_and_recovery_restores_the_rest(tmp
 
 if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
     publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+
+
+def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
+    """The recorder falls behind on purpose at real time: SIGSTOP for 2.5 s while 4000 ticks go out at
+    1 kHz (the writer's KEEP_LAST histories overflow, the publisher never waits). Per topic, the
+    losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
+    the publisher counted as published minus what the bag holds."""
+    from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
+    from wing_sim.bags.tools import bag_custom_data
+
+    n = 4000
+    bag = tmp_path / "run"
+    recorder = _start_recorder(spawn_python, bag)
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
+    time.sleep(1.5)
+    recorder.send_signal(signal.SIGSTOP)
+    time.sleep(2.5)
+    recorder.send_signal(signal.SIGCONT)
+    sent = _wait_file(tmp_path / "times.json", publisher)
+    time.sleep(1.0)
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(20) == 0, recorder.read_output()
+
+    recorded = {topic: len(v) for topic, v in _rosbags_messages(bag).items()}
+    published = {("/wing_sim/" + k[2:] if k.startswith("~/") else k): v for k, v in sent["counts"].items()}
+    lost = losses_from_custom_data(bag_custom_data(bag))
+    assert lost is not None
+    report = {t: (published[t], recorded.get(t, 0), lost.get(t, 0)) for t in published}
+    print("published, recorded, counted lost per topic:", report)
+    for topic, (pub, rec, counted) in report.items():
+        assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
+    assert lost["/wing_sim/tip_state"] > 500          # the stop did make it fall behind
+    assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
+    gaps = bag_stamp_gaps(bag, ["/wing_sim/tip_state"])["/wing_sim/tip_state"]
+    assert gaps.missing == lost["/wing_sim/tip_state"]      # the stamps tell the same story
+    _, err = recorder.read_output()
+    assert f"{sum(lost.values())} lost before the recorder" in err

@@ -21,7 +21,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, TimeReference
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
@@ -37,7 +37,7 @@ __all__ = [
     "WingShape", "wing_shape_msg", "wing_shape_from_msg",
     "AppliedInputs", "applied_inputs_msg", "applied_inputs_from_msg",
     "DiagnosticRecord", "diagnostics_msg", "diagnostics_from_msg", "OK", "WARN", "ERROR", "STALE",
-    "clock_msg", "clock_from_msg",
+    "clock_msg", "clock_from_msg", "RecorderProgress", "recorder_progress_msg", "recorder_progress_from_msg",
 ]
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels as ints
@@ -355,3 +355,33 @@ def clock_msg(time_s) -> Clock:
 
 def clock_from_msg(msg: Clock) -> float:
     return seconds(msg)
+
+
+# ---------------------------------------------------------------- recorder progress
+
+PROGRESS_WAITING = "waiting"   # header.frame_id of a report sent before anything was written
+
+
+@dataclass(frozen=True)
+class RecorderProgress:
+    """A recorder's report: its node name, and the simulated time (s) up to which it has written
+    every per-tick topic (None: nothing written yet)."""
+
+    source: str
+    written_time_s: float | None
+
+
+def recorder_progress_msg(source: str, written_time_s: float | None) -> TimeReference:
+    """~/recorder_progress: time_ref (and header.stamp) = written_time_s, source = recorder name;
+    before anything is written time_ref is 0 and header.frame_id is 'waiting'."""
+    msg = TimeReference()
+    t = stamp(0.0 if written_time_s is None else written_time_s)
+    msg.header.stamp, msg.time_ref = t, t
+    msg.header.frame_id = PROGRESS_WAITING if written_time_s is None else ""
+    msg.source = str(source)
+    return msg
+
+
+def recorder_progress_from_msg(msg: TimeReference) -> RecorderProgress:
+    waiting = msg.header.frame_id == PROGRESS_WAITING
+    return RecorderProgress(msg.source, None if waiting else msg.time_ref.sec + 1e-9 * msg.time_ref.nanosec)

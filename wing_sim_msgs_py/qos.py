@@ -8,12 +8,13 @@
 - diagnostics: RELIABLE, KEEP_LAST 10 (what diagnostic_aggregator and rqt expect).
 - clock: RELIABLE, KEEP_LAST 10 (rclpy's time source needs only the latest; a recorder wants them all).
 - recording: what a recorder/probe subscribes with: RELIABLE, KEEP_LAST 2000.
+- progress: a recorder's progress reports (~/recorder_progress): RELIABLE, KEEP_LAST 10.
 """
 from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["PROFILES", "profile", "COMMAND", "STATE", "SHAPE", "DIAGNOSTICS", "CLOCK", "RECORDING"]
+__all__ = ["PROFILES", "profile", "COMMAND", "STATE", "SHAPE", "DIAGNOSTICS", "CLOCK", "RECORDING", "PROGRESS"]
 
 
 def _reliable(depth: int) -> QoSProfile:
@@ -27,9 +28,10 @@ SHAPE = _reliable(50)
 DIAGNOSTICS = _reliable(10)
 CLOCK = _reliable(10)
 RECORDING = _reliable(2000)
+PROGRESS = _reliable(10)
 
 PROFILES = {"command": COMMAND, "state": STATE, "shape": SHAPE, "diagnostics": DIAGNOSTICS,
-            "clock": CLOCK, "recording": RECORDING, "default": _reliable(10)}
+            "clock": CLOCK, "recording": RECORDING, "progress": PROGRESS, "default": _reliable(10)}
 
 
 def profile(key_or_endpoint) -> QoSProfile:

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 __all__ = [
     "NODE_NAME", "FRAME_ROOT", "TIP_JOINTS", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
-    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK",
-    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS",
+    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "RECORDER_PROGRESS",
+    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS", "PER_TICK_TOPICS",
     "modal_joint_names", "input_joint_names", "flap_joint_names", "fully_qualified", "resolved_names",
 ]
 
@@ -60,12 +60,18 @@ CLOCK = Endpoint("/clock", "rosgraph_msgs/msg/Clock", "clock", "simulated time (
 RESET = Endpoint("~/reset", "std_srvs/srv/Trigger", doc="back to rest at initial_airspeed; clears ERROR")
 PAUSE = Endpoint("~/pause", "std_srvs/srv/SetBool", doc="data=true pauses stepping, false resumes")
 KICK = Endpoint("~/kick", "std_srvs/srv/Trigger", doc="tip-velocity impulse of kick_tip_velocity m/s")
+RECORDER_PROGRESS = Endpoint("~/recorder_progress", "sensor_msgs/msg/TimeReference", "progress",
+                             "published by each wing_sim_recorder: time_ref = simulated time up to which every "
+                             "per-tick topic is written to its bag, source = the recorder's node name; "
+                             "header.frame_id 'waiting' before anything is written (the node's backpressure)")
 
 SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES)
 PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
 SERVICES = (RESET, PAUSE, KICK)
 RECORDED_TOPICS = SUBSCRIPTIONS + PUBLICATIONS
 """What a recording of a run holds: the commands and everything the node publishes."""
+PER_TICK_TOPICS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, APPLIED_INPUTS, CLOCK)
+"""Topics published on every (state_decimation-th) tick: what a recorder's progress report covers."""
 
 
 def modal_joint_names(n_bending: int, n_torsion: int) -> list[str]:

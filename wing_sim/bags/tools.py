@@ -334,17 +334,27 @@ class _HistoryView:
     valid: bool
 
 
-def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25) -> dict:
+def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25, interpolate: bool = False) -> dict:
     """LCO analysis of the recorded tip deflection and twist, with the definitions and keys of
     `wing-sim simulate --json` (wing_sim.cli.simulate.lco_summary, wing_sim.analysis.lco: settled final
     window, amplitude = half peak-to-peak, dominant FFT frequency, Poincare periodicity), plus
     "final_time_s", "topic", "samples", "resampled", "missing_samples", "valid" (last diagnostics),
     and "spectrum": {"frequency_hz", "tip_deflection_m", "tip_twist_rad"} of the window (arrays).
+
+    A record with missing ticks (gaps in the stamps) is refused with their count unless
+    `interpolate` is true (they are then filled by linear interpolation and counted in
+    "missing_samples"): interpolated samples are not measurements and raise the spectrum's floor.
     """
     from wing_sim.cli.simulate import lco_summary
     from wing_sim.analysis.lco import final_window, spectrum
 
     hist = tip_history(bag, topic, uniform=True)
+    if hist.missing_samples and not interpolate:
+        from wing_sim.bags.losses import stamp_gaps
+
+        gaps = stamp_gaps(tip_history(bag, topic).time_s)
+        raise ValueError(f"bag: {hist.topic} lacks {hist.missing_samples} samples in {gaps.gaps} gaps (longest "
+                         f"{gaps.longest_s * 1e3:.0f} ms); --interpolate fills them by linear interpolation")
     if hist.time_s.size < 16:
         raise ValueError(f"bag: {hist.topic} has {hist.time_s.size} samples; the LCO analysis needs >= 16")
     valid = _model_valid(bag)

@@ -4,6 +4,7 @@
   csv PATH       one CSV per wing topic (contract field names, SI units)
   rrd PATH       a rerun .rrd with the live layout (3D wing, time series on sim_time)
   analyze PATH   LCO amplitude, frequency and spectrum of the recorded tip motion (simulate's keys)
+  flutter PATH   flutter speed from a kicked airspeed ramp (damping of the critical mode between kicks)
   recover PATH   rebuild a complete bag from an interrupted (SIGKILLed) recording
 """
 from __future__ import annotations
@@ -45,6 +46,18 @@ def add_arguments(parser) -> None:
     p.add_argument("--window", type=float, default=0.25, help="settled final window, fraction of the record (default 0.25)")
     p.add_argument("--spectrum", metavar="FILE.csv", default=None, help="write the window's amplitude spectrum")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="plot tip history and spectrum")
+    p.add_argument("--interpolate", action="store_true",
+                   help="fill missing ticks by linear interpolation (default: refuse a record with gaps)")
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+
+    p = sub.add_parser("flutter", help="flutter speed from a kicked airspeed ramp (flight-flutter-test style)")
+    p.add_argument("path", help="bag directory")
+    p.add_argument("--frequency-hint", type=float, default=None, metavar="RAD_S",
+                   help="expected frequency of the critical mode, rad/s (default: the least damped mode of the first window)")
+    p.add_argument("--degree", type=int, choices=(1, 2), default=1, help="polynomial degree of the damping fit (default 1)")
+    p.add_argument("--fit-below", type=float, default=0.03, metavar="ZETA",
+                   help="fit the windows whose damping ratio is below this (default 0.03)")
+    p.add_argument("--plot", metavar="FILE.png", default=None, help="damping ratio and frequency vs airspeed")
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
 
     p = sub.add_parser("recover", help="rebuild a complete bag from a killed recording")
@@ -54,15 +67,27 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    return {"info": _info, "csv": _csv, "rrd": _rrd, "analyze": _analyze, "recover": _recover}[args.bag_command](args)
+    return {"info": _info, "csv": _csv, "rrd": _rrd, "analyze": _analyze, "recover": _recover,
+            "flutter": _flutter}[args.bag_command](args)
+
+
+def _stamped_per_tick(summary) -> list[str]:
+    from wing_sim_msgs_py import topics
+
+    from wing_sim.bags.tools import endpoint_for
+
+    return [t.name for t in summary.topics if endpoint_for(t.name, t.type) in topics.PER_TICK_TOPICS]
 
 
 def _info(args) -> int:
+    from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
     from wing_sim.bags.tools import summarize
 
     summary = summarize(args.path)
+    lost = losses_from_custom_data(summary.custom_data)
+    gaps = bag_stamp_gaps(args.path, _stamped_per_tick(summary))
     if args.json:
-        print_json(summary.to_dict())
+        print_json({**summary.to_dict(), "lost_messages": lost, "stamp_gaps": {k: g.to_dict() for k, g in gaps.items()}})
         return 0
     print(f"bag:       {summary.path} ({summary.storage}, written by {summary.ros_distro or '?'})")
     print(f"duration:  {summary.duration_s:.3f} s")
@@ -74,6 +99,18 @@ def _info(args) -> int:
     dropped = summary.custom_data.get("wing_sim.dropped_messages")
     if dropped is not None:
         print(f"recorder dropped {dropped} messages (full queue)")
+    if lost is not None:
+        where = ", ".join(f"{n} on {name}" for name, n in lost.items() if n)
+        print(f"lost before the recorder: {sum(lost.values())} messages" + (f" ({where})" if where else "")
+              + " (publication sequence gaps)")
+    else:
+        print("lost before the recorder: not counted by the recorder that wrote this bag")
+    for name, g in gaps.items():
+        if g.missing:
+            print(f"stamp gaps: {name}: {g.missing} ticks missing in {g.gaps} gaps (longest {g.longest_s * 1e3:.0f} ms, "
+                  f"step {g.step_s * 1e3:g} ms)")
+        else:
+            print(f"stamp gaps: {name}: none (an unbroken {g.step_s * 1e3:g} ms sequence)")
     return 0
 
 
@@ -109,7 +146,7 @@ def _analyze(args) -> int:
 
     if not 0 < args.window <= 1:
         raise ValueError(f"--window: a fraction in (0, 1], got {args.window!r}")
-    result = analyze_lco(args.path, args.topic, window_fraction=args.window)
+    result = analyze_lco(args.path, args.topic, window_fraction=args.window, interpolate=args.interpolate)
     spec = result["spectrum"]
     if args.spectrum:
         data = np.column_stack([spec["frequency_hz"], spec["tip_deflection_m"], spec["tip_twist_rad"]])
@@ -171,6 +208,31 @@ def _plot(hist, result: dict, path: str) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _flutter(args) -> int:
+    from wing_sim.bags.flutter import bag_flutter, plot_damping
+
+    if not args.fit_below > 0:
+        raise ValueError(f"--fit-below: a damping ratio > 0, got {args.fit_below!r}")
+    if args.frequency_hint is not None and not args.frequency_hint > 0:
+        raise ValueError(f"--frequency-hint: a frequency > 0 rad/s, got {args.frequency_hint!r}")
+    est, rec = bag_flutter(args.path, frequency_hint_rad_s=args.frequency_hint, degree=args.degree,
+                           fit_below_damping=args.fit_below)
+    if args.plot:
+        plot_damping(est, args.plot, f"{Path(args.path).name}: damping of the critical mode between kicks")
+    if args.json:
+        print_json({**est.to_dict(), "kicks": int(rec.kick_times_s.size), "samples": int(rec.time_s.size)})
+        return 0
+    print(f"{args.path}: {rec.kick_times_s.size} kicks, {rec.time_s.size} ticks, airspeed "
+          f"{rec.airspeed_mps.min():.2f}..{rec.airspeed_mps.max():.2f} m/s")
+    print("  airspeed m/s   frequency rad/s   damping ratio")
+    for w in est.windows:
+        mark = " *" if w.airspeed_mps in est.fit_airspeeds_mps else ""
+        print(f"  {w.airspeed_mps:12.2f}   {w.frequency_rad_s:15.3f}   {w.damping_ratio:13.4f}{mark}")
+    print(f"flutter speed estimate {est.flutter_speed_mps:.3f} ± {est.flutter_speed_std_mps:.3f} m/s (1σ, "
+          f"{len(est.fit_airspeeds_mps)} windows marked * fitted), critical mode at {est.flutter_frequency_rad_s:.2f} rad/s")
+    return 0
 
 
 def _recover(args) -> int:

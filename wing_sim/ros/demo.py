@@ -15,9 +15,11 @@ shows decay below the flutter speed and growth above it. 36 m/s stays below the 
 speed of hale (about 37 m/s), so the end state is a clean limit cycle.
 
 Summary (printed and out/demo/summary.json): the linear flutter/divergence speeds of the model, the
-first kick interval whose response grows (flutter onset seen: time and airspeed), the LCO tip twist
-and deflection amplitudes (half peak-to-peak over the last 8 s) from the received data and from
-the bag (wing_sim.bags.tools.analyze_lco), and the library's offline LCO at the hold airspeed.
+flutter speed identified from the bag as in a flight flutter test (wing_sim.bags.flutter: damping of
+the critical mode between kicks, extrapolated to zero, with its standard error), what the bag holds
+(ticks, losses), the LCO tip twist and deflection amplitudes (half peak-to-peak over the last 8 s)
+from the received data and from the bag (wing_sim.bags.tools.analyze_lco), and the library's
+offline LCO at the hold airspeed.
 """
 from __future__ import annotations
 
@@ -36,7 +38,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
 
-__all__ = ["AirspeedSchedule", "kick_times", "onset", "main"]
+__all__ = ["AirspeedSchedule", "kick_times", "main"]
 
 
 class AirspeedSchedule:
@@ -57,18 +59,21 @@ def kick_times(first_s: float, every_s: float, until_s: float) -> list[float]:
     return [float(t) for t in np.arange(first_s, until_s, every_s)]
 
 
-def onset(time_s, twist_rad, kicks_s, every_s: float, probe_s: float = 0.5):
-    """First kick interval whose tip-twist response grows: the half peak-to-peak over the last
-    probe_s s before the next kick exceeds that over the first probe_s s after the kick. An interval
-    with no motion at all after its kick (the kick not applied yet, e.g. while the node starts) is
-    skipped. Returns (kick time s, early amplitude rad, late amplitude rad) or None."""
-    t, y = np.asarray(time_s), np.asarray(twist_rad)
-    for k in kicks_s:
-        early = y[(t >= k) & (t < k + probe_s)]
-        late = y[(t >= k + every_s - probe_s) & (t < k + every_s)]
-        if early.size > 10 and late.size > 10 and 0.0 < np.ptp(early) < np.ptp(late):
-            return k, 0.5 * float(np.ptp(early)), 0.5 * float(np.ptp(late))
-    return None
+def _take_all(subscription) -> None:
+    """Make each callback of `subscription` also take every message already waiting (one executor
+    pass per message cannot keep up with a free-running node)."""
+    callback = subscription.callback
+
+    def take_all(msg):
+        callback(msg)
+        for _ in range(1000):
+            with subscription.handle:
+                taken = subscription.handle.take_message(subscription.msg_type, False)
+            if taken is None:
+                break
+            callback(taken[0])
+
+    subscription.callback = take_all
 
 
 def _child_env() -> dict:
@@ -143,8 +148,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         with lock:
             latest["airspeed"] = a.airspeed_mps
 
-    driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"))
-    driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording"))
+    _take_all(driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording")))
+    _take_all(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
     procs: dict[str, subprocess.Popen] = {}
@@ -159,6 +164,7 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         deadline = time.monotonic() + 60.0
         while not (pause.service_is_ready() and kick.service_is_ready()
                    and driver.count_subscribers(fq(topics.TIP_STATE)) >= subscribers
+                   and (not record or driver.count_publishers(fq(topics.RECORDER_PROGRESS)) >= 1)
                    and driver.count_subscribers(fq(topics.DIAGNOSTICS)) >= subscribers - 1
                    and airspeed_pub.get_subscription_count() > 0):
             executor.spin_once(timeout_sec=0.05)
@@ -220,9 +226,37 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
             result["bag_lco"] = {k: lco[k] for k in ("lco", "decayed", "final_time_s", "samples", "missing_samples") if k in lco}
         except Exception as exc:  # the summary still stands on the received data
             result["bag_lco_error"] = f"{type(exc).__name__}: {exc}"
+        result.update(_bag_findings(bag_dir, out_dir))
     if rerun and rrd_path.exists():
         result["rrd"] = str(rrd_path)
     return result
+
+
+def _bag_findings(bag_dir: Path, out_dir: Path) -> dict:
+    """What the bag holds (tip_state ticks, stamp gaps, counted losses) and the flutter speed
+    identified from it (damping-vs-airspeed plot next to the bag)."""
+    out: dict = {}
+    try:
+        from wing_sim.bags.flutter import bag_flutter, plot_damping
+        from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
+        from wing_sim.bags.tools import bag_custom_data, find_topic, summarize
+
+        from wing_sim_msgs_py import topics
+
+        tip = find_topic(bag_dir, topics.TIP_STATE)
+        count = {t.name: t.count for t in summarize(bag_dir).topics}.get(tip, 0)
+        gaps = bag_stamp_gaps(bag_dir, [tip])[tip]
+        lost = losses_from_custom_data(bag_custom_data(bag_dir))
+        out["bag_tip_state"] = {"ticks": count, "missing": gaps.missing, "gaps": gaps.gaps,
+                                "lost_before_recorder": None if lost is None else sum(lost.values())}
+        est, _ = bag_flutter(bag_dir)
+        plot_damping(est, out_dir / "flutter_damping.png", "demo bag: damping of the critical mode between kicks")
+        out["bag_flutter"] = {"flutter_speed_mps": est.flutter_speed_mps, "flutter_speed_std_mps": est.flutter_speed_std_mps,
+                              "flutter_frequency_rad_s": est.flutter_frequency_rad_s,
+                              "windows_fitted": len(est.fit_airspeeds_mps), "plot": str(out_dir / "flutter_damping.png")}
+    except Exception as exc:  # the rest of the summary still stands
+        out["bag_flutter_error"] = f"{type(exc).__name__}: {exc}"
+    return out
 
 
 def summarize(data: np.ndarray, schedule: AirspeedSchedule, kicks, every_s: float, duration_s: float) -> dict:
@@ -237,12 +271,6 @@ def summarize(data: np.ndarray, schedule: AirspeedSchedule, kicks, every_s: floa
            "linear_flutter_speed_mps": linear.flutter_speed_mps,
            "linear_flutter_frequency_rad_s": linear.flutter_frequency_rad_s,
            "linear_divergence_speed_mps": linear.divergence_speed_mps}
-    found = onset(t, twist, kicks, every_s)
-    if found is not None:
-        k, early, late = found
-        out["onset"] = {"kick_time_s": k, "interval_s": [k, k + every_s],
-                        "airspeed_mps": [round(schedule(k), 3), round(schedule(k + every_s), 3)],
-                        "twist_amplitude_after_kick_rad": early, "twist_amplitude_before_next_kick_rad": late}
     window = t >= duration_s - 8.0
     if np.count_nonzero(window) > 100:
         out["lco"] = {"window_s": [round(duration_s - 8.0, 3), round(float(t[-1]), 3)], "airspeed_mps": float(np.median(u[window])),
@@ -260,15 +288,18 @@ def print_summary(result: dict) -> None:
     print("\n=== wing_sim demo summary ===")
     print(f"linear flutter speed {result['linear_flutter_speed_mps']:.2f} m/s "
           f"({result['linear_flutter_frequency_rad_s']:.2f} rad/s), divergence {result['linear_divergence_speed_mps']:.2f} m/s")
-    o = result.get("onset")
-    if o:
-        (t0, t1), (u0, u1) = o["interval_s"], o["airspeed_mps"]
-        print(f"first kick response that grew: t = {t0:.0f}..{t1:.0f} s, airspeed "
-              f"{u0:.2f}..{u1:.2f} m/s (tip twist {np.degrees(o['twist_amplitude_after_kick_rad']):.3f} -> "
-              f"{np.degrees(o['twist_amplitude_before_next_kick_rad']):.3f} deg; a heuristic: near flutter the "
-              "kicks pile up and it can fire below the linear flutter speed)")
-    else:
-        print("flutter onset: not seen (every kick decayed)")
+    f = result.get("bag_flutter")
+    if f:
+        print(f"flutter speed identified from the bag: {f['flutter_speed_mps']:.2f} ± {f['flutter_speed_std_mps']:.2f} m/s "
+              f"(1σ; damping of the {f['flutter_frequency_rad_s']:.1f} rad/s mode between kicks, {f['windows_fitted']} "
+              f"windows fitted; plot {f['plot']})")
+    elif "bag_flutter_error" in result:
+        print(f"flutter identification from the bag failed: {result['bag_flutter_error']}")
+    b = result.get("bag_tip_state")
+    if b:
+        lost = "not counted" if b["lost_before_recorder"] is None else b["lost_before_recorder"]
+        print(f"bag: {b['ticks']} tip_state ticks, {b['missing']} missing in {b['gaps']} stamp gaps, "
+              f"{lost} messages lost before the recorder")
     lco, ref = result.get("lco"), result["offline_lco"]
     if lco:
         print(f"LCO at {lco['airspeed_mps']:.2f} m/s over t = {lco['window_s'][0]:.0f}..{lco['window_s'][1]:.0f} s: "

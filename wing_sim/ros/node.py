@@ -35,6 +35,7 @@ from std_srvs.srv import SetBool, Trigger
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
+from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
 from wing_sim.realtime.parameters import (AERO_MODELS, PARAMETER_TABLE, REBUILD_PARAMETERS, build_simulator,
@@ -93,6 +94,9 @@ class WingSimNode(Node):
         self.create_subscription(Float64, topics.AIRSPEED.name, self._on_airspeed, qos.profile(topics.AIRSPEED))
         self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
                                  qos.profile(topics.CONTROL_SURFACES))
+        self._recorders = RecorderProgress()
+        self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
         self.create_service(Trigger, topics.RESET.name, self._on_reset)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause)
         self.create_service(Trigger, topics.KICK.name, self._on_kick)
@@ -240,6 +244,18 @@ class WingSimNode(Node):
         self.counters.accepted_flaps += 1
         self._flap_command = command
 
+    def _on_recorder_progress(self, msg) -> None:
+        report = cv.recorder_progress_from_msg(msg)
+        written = None if report.written_time_s is None else round(report.written_time_s * self._values["rate_hz"])
+        self._recorders.report(report.source, written, time.monotonic(), self._ticks)
+
+    def _ticks_allowed(self, n: int, now: float) -> int:
+        """At most n ticks; when free running, no more than the recorders' window allows."""
+        if not self._pacer.free_running:
+            return n
+        room = self._recorders.allowed(self._ticks, now)
+        return n if room is None else min(n, room)
+
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
         self._sim.reset()
@@ -344,6 +360,8 @@ class WingSimNode(Node):
             "step_time_us_p50": p50, "step_time_us_p99": p99, "step_time_us_max": pmax,
             "lag_ms_p50": l50, "lag_ms_p99": l99, "lag_ms_max": lmax,
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
+            "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
+            "stale_recorders": self._recorders.stale_recorders,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
@@ -425,10 +443,12 @@ class WingSimNode(Node):
                 now = time.monotonic()
                 running = not self._paused and self._error is None
                 wake = next_diag if not running else min(next_diag, self._pacer.next_deadline_s(self._ticks))
-                executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                held = running and self._pacer.free_running and self._ticks_allowed(1, now) == 0
+                free = running and self._pacer.free_running and not held
+                executor.spin_once(timeout_sec=0.0 if free else (0.001 if held else max(0.0, wake - now)))
                 now = time.monotonic()
                 if not self._paused and self._error is None:
-                    n = self._pacer.due(now, self._ticks)
+                    n = self._ticks_allowed(self._pacer.due(now, self._ticks), now)
                     for _ in range(n):
                         if not self.context.ok() or not self.tick():
                             break

@@ -8,7 +8,15 @@ publisher's rmw serialized them (no re-serialization), and writes them with the 
 
 Data path and its bounds:
 - executor thread: callback -> bounded queue (`queue_size` messages; when full the message is
-  dropped and counted, never buffered without bound);
+  dropped and counted, never buffered without bound). A callback takes every further message its
+  subscription already holds (`take_message` until empty) instead of one per executor pass: the
+  executor's per-message cost, not the file, limited the intake before (docs/recording.md);
+- losses upstream of the queue (in DDS) are counted per topic from the publication sequence numbers
+  of the message info (wing_sim.bags.losses.SequenceGaps) and written to custom_data
+  (`wing_sim.lost_messages.<topic>`, total `wing_sim.lost_messages`) and the exit line;
+- progress: every 20 ms the recorder publishes on the wing node's ~/recorder_progress the simulated
+  time up to which every per-tick topic it records is written to the bag; a node running as fast as
+  possible keeps within a window of it (wing_sim.realtime.backpressure), so nothing is lost there;
 - writer thread: queue -> rosbags `Writer`; the open MCAP chunk is closed and flushed to the file at
   least every `chunk_interval_s` seconds (and whenever it reaches 1 MiB), so a SIGKILL loses at most
   the last interval plus what was still queued. `wing-sim bag recover` rebuilds a complete bag from
@@ -33,6 +41,8 @@ from pathlib import Path
 from typing import Sequence
 
 from wing_sim_msgs_py import topics
+
+from wing_sim.bags.losses import LOSS_KEY_PREFIX, SequenceGaps, header_stamp_ns
 
 __all__ = ["TopicSpec", "resolve_topics", "BagWriter", "WriterStats", "record", "main"]
 
@@ -81,11 +91,13 @@ def resolve_topics(requested: Sequence[str] | None = None, node_name: str = topi
 @dataclass
 class WriterStats:
     """What a BagWriter did: messages written per topic, messages dropped because the queue was full,
-    chunks flushed to the file."""
+    chunks flushed to the file; `lost`: messages per topic that never reached the recorder (sequence
+    gaps, filled in by `record`)."""
 
     written: dict = field(default_factory=dict)
     dropped: int = 0
     flushes: int = 0
+    lost: dict = field(default_factory=dict)    # per topic, lost upstream of the recorder (set by `record`)
 
     @property
     def total(self) -> int:
@@ -103,7 +115,8 @@ class BagWriter:
     _STOP = object()
 
     def __init__(self, path, queue_size: int = DEFAULT_QUEUE_SIZE,
-                 chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S, custom_data: dict | None = None):
+                 chunk_interval_s: float = DEFAULT_CHUNK_INTERVAL_S, custom_data: dict | None = None,
+                 progress_topics: Sequence[str] = ()):
         from rosbags.rosbag2 import StoragePlugin, Writer
 
         if queue_size < 1:
@@ -121,6 +134,8 @@ class BagWriter:
             self._writer.set_custom_data(str(key), str(value))
         self._writer.open()
         self._connections: dict[str, object] = {}
+        self._progress_topics = frozenset(progress_topics)
+        self._written_stamp_ns: dict[str, int] = {}
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
         self._thread.start()
@@ -141,6 +156,12 @@ class BagWriter:
         except queue.Full:
             self.stats.dropped += 1
             return False
+
+    def progress_s(self) -> float | None:
+        """Simulated time (s, header stamps) up to which every progress topic seen so far is written;
+        None before the first one is written."""
+        stamps = list(self._written_stamp_ns.values())
+        return min(stamps) * 1e-9 if stamps else None
 
     def close(self) -> WriterStats:
         """Write out the queue, close the bag and write metadata.yaml; re-raises a writer error."""
@@ -192,6 +213,10 @@ class BagWriter:
         _, name, t_ns, data = item
         self._writer.write(self._connections[name], t_ns, data)
         self.stats.written[name] += 1
+        if name in self._progress_topics:
+            stamp = header_stamp_ns(data)
+            if stamp is not None:
+                self._written_stamp_ns[name] = stamp
 
     def _flush_chunk(self) -> None:
         """Close the open MCAP chunk and flush the file, so the data on disk survives a SIGKILL.
@@ -268,32 +293,44 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
     try:
         node = rclpy.create_node(_RECORDER_NODE_NAME, context=context,
                                  parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        per_tick = {topics.fully_qualified(e.name, node_name, namespace) for e in topics.PER_TICK_TOPICS}
         writer = BagWriter(output, queue_size=queue_size, chunk_interval_s=chunk_interval_s,
                            custom_data={"wing_sim.ros.recorder": "wing_sim_recorder",
-                                        "wing_sim.topics": ",".join(s.name for s in specs)})
+                                        "wing_sim.topics": ",".join(s.name for s in specs)},
+                           progress_topics=[s.name for s in specs if s.name in per_tick])
         clock = node.get_clock()
         for spec in specs:
             _subscribe(node, writer, spec, conversions.message_class(spec.type),
                        qos.profile("recording"), clock if use_sim_time else None, counts)
         probe = _ParameterProbe(node, writer, node_name, namespace)
+        progress = _ProgressReporter(node, writer, node_name, namespace) if any(s.name in per_tick for s in specs) else None
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         log(f"wing_sim_recorder: recording {len(specs)} topics to {writer.path} "
             f"({', '.join(s.name for s in specs)})")
         end = None if duration_s is None else time.monotonic() + duration_s
         while not stop.is_set() and (end is None or time.monotonic() < end):
-            executor.spin_once(timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.02)
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
+            if progress is not None:
+                progress.poll()
         if counts.at_stop is None:
             counts.at_stop = counts.received
         _drain(executor, counts)
         for sub in list(node.subscriptions):
             node.destroy_subscription(sub)
+        lost = counts.gaps.lost_by_topic()
+        for name, n in lost.items():
+            writer.set_custom_data(LOSS_KEY_PREFIX + name, str(n))
+        writer.set_custom_data("wing_sim.lost_messages", str(counts.gaps.total_lost))
         stats = writer.close()
+        stats.lost = lost
         writer = None
+        where = ", ".join(f"{n} on {name}" for name, n in lost.items() if n)
         log(f"wing_sim_recorder: wrote {stats.total} messages to {output} "
-            f"({counts.at_stop} received before the stop request, {stats.dropped} dropped, "
+            f"({counts.at_stop} received before the stop request, {counts.gaps.total_lost} lost before the recorder"
+            f"{' (' + where + ')' if where else ''}, {stats.dropped} dropped by its full queue, "
             f"{stats.flushes} chunk flushes)")
         return stats
     finally:
@@ -355,26 +392,67 @@ class _ParameterProbe:
                 self._writer.set_custom_data(f"wing_sim.param.{name}", str(python))
 
 
+class _ProgressReporter:
+    """Publishes the writer's progress on the wing node's ~/recorder_progress every `period_s` wall
+    seconds (wing_sim.realtime.backpressure explains what the node does with it)."""
+
+    def __init__(self, node, writer: BagWriter, node_name: str, namespace: str, period_s: float = 0.02):
+        from wing_sim_msgs_py import conversions as cv
+        from wing_sim_msgs_py import qos
+
+        self._cv = cv
+        self._writer = writer
+        self._source = node.get_fully_qualified_name()
+        self._pub = node.create_publisher(cv.message_class(topics.RECORDER_PROGRESS.type),
+                                          topics.fully_qualified(topics.RECORDER_PROGRESS.name, node_name, namespace),
+                                          qos.profile(topics.RECORDER_PROGRESS))
+        self._period_s = period_s
+        self._next = 0.0
+
+    def poll(self) -> None:
+        now = time.monotonic()
+        if now >= self._next:
+            self._next = now + self._period_s
+            self._pub.publish(self._cv.recorder_progress_msg(self._source, self._writer.progress_s()))
+
+
 @dataclass
 class _Counts:
     received: int = 0              # messages taken by the subscriptions so far
     at_stop: int | None = None     # ... when SIGINT/SIGTERM (or the duration) ended the recording
+    gaps: SequenceGaps = field(default_factory=SequenceGaps)   # losses upstream, per topic
+
+
+_MAX_TAKE_PER_CALLBACK = 1000      # messages one callback takes before the executor serves the others
 
 
 def _subscribe(node, writer: BagWriter, spec: TopicSpec, msg_class, profile, sim_clock, counts: _Counts) -> None:
     """Raw subscription writing (reception time, CDR bytes) into the writer; the topic is declared to
-    the writer (with the publishers' offered QoS) at its first message."""
+    the writer (with the publishers' offered QoS) at its first message. Each callback also takes what
+    else the subscription holds (up to _MAX_TAKE_PER_CALLBACK), and counts sequence gaps."""
     declared = [False]
+    holder: list = []
+
+    def accept(data, info) -> None:
+        t_ns = sim_clock.now().nanoseconds if sim_clock is not None else info["received_timestamp"]
+        counts.received += 1
+        counts.gaps.add(spec.name, info.get("publication_sequence_number"))
+        writer.put(spec.name, t_ns, data)
 
     def callback(data, info):
         if not declared[0]:
             writer.add_topic(spec.name, spec.type, _offered_qos(node, spec.name))
             declared[0] = True
-        t_ns = sim_clock.now().nanoseconds if sim_clock is not None else info["received_timestamp"]
-        counts.received += 1
-        writer.put(spec.name, t_ns, data)
+        accept(data, info)
+        sub = holder[0]
+        for _ in range(_MAX_TAKE_PER_CALLBACK):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, True)
+            if taken is None:
+                break
+            accept(*taken)
 
-    node.create_subscription(msg_class, spec.name, callback, profile, raw=True)
+    holder.append(node.create_subscription(msg_class, spec.name, callback, profile, raw=True))
 
 
 def _drain(executor, counts: _Counts, timeout_s: float = 5.0) -> None:
