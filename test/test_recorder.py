@@ -350,22 +350,24 @@ if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
 
 
 def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
-    """The recorder falls behind on purpose at real time: SIGSTOP for 2.5 s while 4000 ticks go out at
-    1 kHz (the writer's KEEP_LAST histories overflow, the publisher never waits). Per topic, the
+    """The recorder falls behind on purpose at real time: SIGSTOP for 6 s while 10 000 ticks go out at
+    1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
+    state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
+    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000. Per topic, the
     losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
     the publisher counted as published minus what the bag holds."""
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
     from wing_sim.bags.tools import bag_custom_data
 
-    n = 4000
+    n = 10_000
     bag = tmp_path / "run"
     recorder = _start_recorder(spawn_python, bag)
     publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
     time.sleep(1.5)
     recorder.send_signal(signal.SIGSTOP)
-    time.sleep(2.5)
+    time.sleep(6.0)
     recorder.send_signal(signal.SIGCONT)
-    sent = _wait_file(tmp_path / "times.json", publisher)
+    sent = _wait_file(tmp_path / "times.json", publisher, 90.0)
     time.sleep(1.0)
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()
@@ -378,9 +380,10 @@ def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spa
     print("published, recorded, counted lost per topic:", report)
     for topic, (pub, rec, counted) in report.items():
         assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
-    assert lost["/wing_sim/tip_state"] > 500          # the stop did make it fall behind
+    assert sum(lost.values()) > 0                      # the stop did make it lose messages
     assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
-    gaps = bag_stamp_gaps(bag, ["/wing_sim/tip_state"])["/wing_sim/tip_state"]
-    assert gaps.missing == lost["/wing_sim/tip_state"]      # the stamps tell the same story
+    gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
+    assert gaps["/clock"].missing == lost["/clock"]    # the stamps tell the same story
+    assert gaps["/wing_sim/tip_state"].missing == lost["/wing_sim/tip_state"]
     _, err = recorder.read_output()
     assert f"{sum(lost.values())} lost before the recorder" in err

@@ -1,7 +1,9 @@
 """Pure conversions between plain data (floats, numpy arrays; SI units) and wing_sim's ROS messages.
 
 Every `*_msg` builder takes a stamp (builtin_interfaces/Time, or seconds as a float) and returns a
-new message; every `*_from_msg` reader returns plain data (a frozen dataclass of floats/arrays).
+new rclpy message, built by the layout of `wing_sim_msgs_py.layouts` (the one definition, shared
+with the rosbags path of wing_sim.bags.writer); every `*_from_msg` reader returns plain data (a
+frozen dataclass of floats/arrays) and reads rclpy and rosbags messages alike.
 JointState messages fill position, velocity AND effort (effort zeros where unused): rclpy's
 serializer pads an empty last array in a way rosbags' CDR reader rejects (PLATFORM-NOTES).
 
@@ -14,18 +16,19 @@ from __future__ import annotations
 import importlib
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 from typing import Mapping
 
 import numpy as np
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState, TimeReference
-from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker
 
-from wing_sim_msgs_py import topics
+from wing_sim_msgs_py import layouts, topics
 
 __all__ = [
     "stamp", "seconds", "message_class",
@@ -47,13 +50,7 @@ OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels as ints
 
 def stamp(time_s) -> Time:
     """builtin_interfaces/Time for a time in seconds (rounded to the nanosecond); a Time passes through."""
-    if isinstance(time_s, Time):
-        return time_s
-    t = float(time_s)
-    if not math.isfinite(t) or t < 0.0:
-        raise ValueError(f"time_s must be finite and >= 0, got {time_s!r}")
-    sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
-    return Time(sec=sec, nanosec=nanosec)
+    return layouts.time(_RCLPY, time_s)
 
 
 def seconds(time_msg) -> float:
@@ -69,23 +66,9 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.{kind}"), name)
 
 
-def _floats(values, n: int | None = None, what: str = "values") -> list[float]:
-    out = np.asarray(values, dtype=float).ravel()
-    if n is not None and out.size != n:
-        raise ValueError(f"{what} must have {n} entries, got {out.size}")
-    return out.tolist()
-
-
-def _joint_state(time_s, names, position, velocity, effort=None) -> JointState:
-    n = len(names)
-    msg = JointState()
-    msg.header.stamp = stamp(time_s)
-    msg.header.frame_id = topics.FRAME_ROOT
-    msg.name = list(names)
-    msg.position = _floats(position, n, "position")
-    msg.velocity = _floats(velocity, n, "velocity")
-    msg.effort = _floats(np.zeros(n) if effort is None else effort, n, "effort")
-    return msg
+_RCLPY = SimpleNamespace(byte=lambda value: bytes([value]),
+                         **{name: message_class(type_name) for name, type_name in layouts.TYPES.items()})
+"""The layouts' message namespace for rclpy: the message classes, `byte` fields as bytes."""
 
 
 def _joint(msg: JointState, name: str) -> int:
@@ -99,7 +82,7 @@ def _joint(msg: JointState, name: str) -> int:
 
 def airspeed_msg(airspeed_mps: float) -> Float64:
     """std_msgs/Float64 airspeed command, m/s."""
-    return Float64(data=float(airspeed_mps))
+    return layouts.airspeed(_RCLPY, airspeed_mps)
 
 
 def airspeed_from_msg(msg: Float64) -> float:
@@ -109,11 +92,7 @@ def airspeed_from_msg(msg: Float64) -> float:
 
 def control_surfaces_msg(flap_rad) -> Float64MultiArray:
     """std_msgs/Float64MultiArray of flap commands, rad, one entry per flap (dimension label 'flaps')."""
-    data = _floats(flap_rad)
-    msg = Float64MultiArray()
-    msg.layout.dim = [MultiArrayDimension(label="flaps", size=len(data), stride=len(data))]
-    msg.data = data
-    return msg
+    return layouts.control_surfaces(_RCLPY, flap_rad)
 
 
 def control_surfaces_from_msg(msg: Float64MultiArray) -> np.ndarray:
@@ -136,8 +115,8 @@ class TipState:
 
 def tip_state_msg(time_s, tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s) -> JointState:
     """~/tip_state: joints tip_deflection (m, m/s), tip_twist (rad, rad/s); effort zeros."""
-    return _joint_state(time_s, topics.TIP_JOINTS, [tip_deflection_m, tip_twist_rad],
-                        [tip_deflection_rate_mps, tip_twist_rate_rad_s])
+    return layouts.tip_state(_RCLPY, time_s, tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps,
+                             tip_twist_rate_rad_s)
 
 
 def tip_state_from_msg(msg: JointState) -> TipState:
@@ -157,10 +136,7 @@ class ModalState:
 
 def modal_state_msg(time_s, eta, eta_d, n_bending: int) -> JointState:
     """~/modal_state: joints bending_1..P, torsion_1..Q; position eta, velocity eta_d; effort zeros."""
-    eta = np.asarray(eta, dtype=float)
-    if not 0 <= n_bending <= eta.size:
-        raise ValueError(f"n_bending must be in 0..{eta.size}, got {n_bending}")
-    return _joint_state(time_s, topics.modal_joint_names(n_bending, eta.size - n_bending), eta, eta_d)
+    return layouts.modal_state(_RCLPY, time_s, eta, eta_d, n_bending)
 
 
 def modal_state_from_msg(msg: JointState) -> ModalState:
@@ -183,14 +159,7 @@ class TipPose:
 def tip_pose_msg(time_s, span_m, tip_deflection_m, tip_twist_rad) -> PoseStamped:
     """~/tip_pose in wing_root: position (0, span_m, tip_deflection_m); orientation = twist
     (rotation of -tip_twist_rad about +y). Bending slope is not in the orientation."""
-    msg = PoseStamped()
-    msg.header.stamp = stamp(time_s)
-    msg.header.frame_id = topics.FRAME_ROOT
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = 0.0, float(span_m), float(tip_deflection_m)
-    half = -0.5 * float(tip_twist_rad)
-    msg.pose.orientation.x, msg.pose.orientation.y = 0.0, math.sin(half)
-    msg.pose.orientation.z, msg.pose.orientation.w = 0.0, math.cos(half)
-    return msg
+    return layouts.tip_pose(_RCLPY, time_s, span_m, tip_deflection_m, tip_twist_rad)
 
 
 def tip_pose_from_msg(msg: PoseStamped) -> TipPose:
@@ -210,13 +179,7 @@ class RootLoads:
 
 def root_loads_msg(time_s, root_shear_n, root_bending_moment_nm, root_torsion_nm) -> WrenchStamped:
     """~/root_loads in wing_root: force.z = shear, torque.x = bending moment, torque.y = -torsion."""
-    msg = WrenchStamped()
-    msg.header.stamp = stamp(time_s)
-    msg.header.frame_id = topics.FRAME_ROOT
-    msg.wrench.force.z = float(root_shear_n)
-    msg.wrench.torque.x = float(root_bending_moment_nm)
-    msg.wrench.torque.y = -float(root_torsion_nm)
-    return msg
+    return layouts.root_loads(_RCLPY, time_s, root_shear_n, root_bending_moment_nm, root_torsion_nm)
 
 
 def root_loads_from_msg(msg: WrenchStamped) -> RootLoads:
@@ -236,18 +199,7 @@ class WingShape:
 def wing_shape_msg(time_s, s_m, v_m, line_width_m: float = 0.05,
                    rgba=(0.1, 0.4, 0.9, 1.0), marker_id: int = 0) -> Marker:
     """~/wing_shape: LINE_STRIP through (0, s, v(s)) in wing_root (ns topics.SHAPE_NAMESPACE)."""
-    s = _floats(s_m)
-    v = _floats(v_m, len(s), "v_m")
-    msg = Marker()
-    msg.header.stamp = stamp(time_s)
-    msg.header.frame_id = topics.FRAME_ROOT
-    msg.ns, msg.id = topics.SHAPE_NAMESPACE, int(marker_id)
-    msg.type, msg.action = Marker.LINE_STRIP, Marker.ADD
-    msg.pose.orientation.w = 1.0
-    msg.scale.x = float(line_width_m)
-    msg.color.r, msg.color.g, msg.color.b, msg.color.a = (float(c) for c in rgba)
-    msg.points = [Point(x=0.0, y=si, z=vi) for si, vi in zip(s, v)]
-    return msg
+    return layouts.wing_shape(_RCLPY, time_s, s_m, v_m, line_width_m, rgba, marker_id)
 
 
 def wing_shape_from_msg(msg: Marker) -> WingShape:
@@ -274,15 +226,8 @@ def applied_inputs_msg(time_s, airspeed_mps, airspeed_rate_mps2, flap_command_ra
                        flap_rate_rad_s, kick_mps=0.0) -> JointState:
     """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick (topics.input_joint_names).
     position: m/s, rad, rad, m/s; velocity: m/s^2, 0, rad/s, 0; effort zeros."""
-    cmd = np.asarray(flap_command_rad, float).ravel()
-    n = cmd.size
-    flap = np.asarray(flap_rad, float).ravel()
-    rate = np.asarray(flap_rate_rad_s, float).ravel()
-    if flap.size != n or rate.size != n:
-        raise ValueError(f"flap_rad and flap_rate_rad_s must have {n} entries like flap_command_rad")
-    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps]])
-    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0]])
-    return _joint_state(time_s, topics.input_joint_names(n), position, velocity)
+    return layouts.applied_inputs(_RCLPY, time_s, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad,
+                                  flap_rate_rad_s, kick_mps)
 
 
 def applied_inputs_from_msg(msg: JointState) -> AppliedInputs:
@@ -313,29 +258,11 @@ class DiagnosticRecord:
             raise ValueError(f"diagnostic {self.name!r}: no numeric value {key!r}") from None
 
 
-def _value_text(value) -> str:
-    if isinstance(value, (bool, np.bool_)):
-        return "true" if value else "false"
-    if isinstance(value, (int, np.integer)):
-        return str(int(value))
-    if isinstance(value, (float, np.floating)):
-        return repr(float(value))
-    return str(value)
-
-
 def diagnostics_msg(time_s, level: int, message: str, values: Mapping[str, object],
                     node_name: str = topics.NODE_NAME) -> DiagnosticArray:
     """/diagnostics: one status named '<node_name>: simulation'; values formatted to round-trip
     (floats with repr, bools 'true'/'false')."""
-    if int(level) not in (OK, WARN, ERROR, STALE):
-        raise ValueError(f"level must be 0..3, got {level!r}")
-    status = DiagnosticStatus(level=bytes([int(level)]), name=f"{node_name}: {topics.DIAGNOSTIC_NAME}",
-                              message=str(message), hardware_id=topics.HARDWARE_ID)
-    status.values = [KeyValue(key=str(k), value=_value_text(v)) for k, v in values.items()]
-    msg = DiagnosticArray()
-    msg.header.stamp = stamp(time_s)
-    msg.status = [status]
-    return msg
+    return layouts.diagnostics(_RCLPY, time_s, level, message, values, node_name)
 
 
 def diagnostics_from_msg(msg: DiagnosticArray) -> list[DiagnosticRecord]:
@@ -350,7 +277,7 @@ def diagnostics_from_msg(msg: DiagnosticArray) -> list[DiagnosticRecord]:
 
 def clock_msg(time_s) -> Clock:
     """/clock: rosgraph_msgs/Clock of the simulated time (s)."""
-    return Clock(clock=stamp(time_s))
+    return layouts.clock(_RCLPY, time_s)
 
 
 def clock_from_msg(msg: Clock) -> float:
@@ -358,9 +285,6 @@ def clock_from_msg(msg: Clock) -> float:
 
 
 # ---------------------------------------------------------------- recorder progress
-
-PROGRESS_WAITING = "waiting"   # header.frame_id of a report sent before anything was written
-
 
 @dataclass(frozen=True)
 class RecorderProgress:
@@ -374,14 +298,9 @@ class RecorderProgress:
 def recorder_progress_msg(source: str, written_time_s: float | None) -> TimeReference:
     """~/recorder_progress: time_ref (and header.stamp) = written_time_s, source = recorder name;
     before anything is written time_ref is 0 and header.frame_id is 'waiting'."""
-    msg = TimeReference()
-    t = stamp(0.0 if written_time_s is None else written_time_s)
-    msg.header.stamp, msg.time_ref = t, t
-    msg.header.frame_id = PROGRESS_WAITING if written_time_s is None else ""
-    msg.source = str(source)
-    return msg
+    return layouts.recorder_progress(_RCLPY, source, written_time_s)
 
 
 def recorder_progress_from_msg(msg: TimeReference) -> RecorderProgress:
-    waiting = msg.header.frame_id == PROGRESS_WAITING
+    waiting = msg.header.frame_id == layouts.PROGRESS_WAITING
     return RecorderProgress(msg.source, None if waiting else msg.time_ref.sec + 1e-9 * msg.time_ref.nanosec)

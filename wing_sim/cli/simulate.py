@@ -43,6 +43,10 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--bag", metavar="DIR", help="write the rosbag2 (MCAP) bag the node and recorder would "
+                        "(every tick, the node's topics; wing_sim.bags.writer); the run then steps like the node")
+    parser.add_argument("--kick-times", metavar="T0,T1,..|START:STOP:STEP", default=None,
+                        help="with --bag: kick (--kick m/s) at these simulated times, s, instead of once at 0")
 
 
 def lco_summary(history, window_fraction: float = 0.25) -> dict:
@@ -103,10 +107,65 @@ def plot_history(history, path: str, title: str, window_fraction: float = 0.25) 
     plt.close(fig)
 
 
+def parse_kick_times(text: str) -> list[float]:
+    """'1,3,5' or 'START:STOP:STEP' (inclusive) -> kick instants, s (>= 0, increasing)."""
+    try:
+        if ":" in text:
+            start, stop, step = (float(x) for x in text.split(":"))
+            if not (step > 0 and stop >= start):
+                raise ValueError
+            times = np.arange(start, stop + 0.5 * step, step).tolist()
+        else:
+            times = [float(x) for x in text.split(",")]
+        if any(t < 0 or not math.isfinite(t) for t in times) or any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"--kick-times: expected T0,T1,... (increasing, >= 0) or START:STOP:STEP, got {text!r}") from None
+    return times
+
+
+def bag_parameters(args, model) -> dict:
+    """The node parameters a recorder would store (wing_sim.param.<name>) for these options."""
+    return {"wing": args.wing, "aero_model": model.aero.name, "bending_modes": args.modes[0],
+            "torsion_modes": args.modes[1], "rate_hz": round(1.0 / args.dt), "real_time_factor": 0.0,
+            "nonlinear_stiffness": not args.no_nonlinear_stiffness, "nonlinear_inertia": not args.no_nonlinear_inertia,
+            "structural_damping": -1.0 if args.damping is None else args.damping}
+
+
+def _run_bag(args, model, speed, flap_command, limits) -> tuple:
+    """The run of --bag: stepped like the node, written by wing_sim.bags.writer; (history view, info)."""
+    from wing_sim.bags.tools import _HistoryView
+    from wing_sim.bags.writer import RunInputs, run_to_bag
+    from wing_sim.dynamics.simulator import Simulator
+
+    kicks = parse_kick_times(args.kick_times) if args.kick_times else [0.0]
+    sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
+    inputs = RunInputs(speed if callable(speed) else (lambda t: speed),
+                       flap_command if callable(flap_command) else (lambda t: flap_command),
+                       tuple((t, args.kick) for t in kicks if args.kick))
+    import time
+
+    start = time.perf_counter()
+    out = run_to_bag(args.bag, sim, args.duration, inputs, parameters=bag_parameters(args, model))
+    wall = time.perf_counter() - start
+    tip = out["tip"]
+    view = _HistoryView(tip[:, 0], tip[:, 1], tip[:, 2], out["valid"])
+    info = {"substeps": sim.substeps, "h_lambda_max": sim.stability.h_lambda_max, "wall_time_s": wall,
+            "nonlinear_stiffness": not args.no_nonlinear_stiffness, "nonlinear_inertia": not args.no_nonlinear_inertia,
+            "valid": out["valid"], "reason": out["reason"], "final_time_s": float(tip[-1, 0]) if len(tip) else 0.0,
+            "speed_mps": float(speed(float(tip[-1, 0]) if len(tip) else 0.0)) if callable(speed) else float(speed),
+            "bag": {"path": str(args.bag), "counts": out["counts"], "real_time_factor": (float(tip[-1, 0]) / wall) if len(tip) else 0.0}}
+    return view, info
+
+
 def run(args) -> int:
     from wing_sim.dynamics.simulator import simulate
 
     limits = marching_limits(args)
+    if args.kick_times is not None and not args.bag:
+        raise ValueError("--kick-times: only with --bag (the offline run kicks once, at 0)")
+    if args.bag and (args.output or args.plot or args.integrator != "fixed"):
+        raise ValueError("--bag: the bag is the output; not with --output, --plot or --integrator reference")
     if args.output and not str(args.output).endswith((".csv", ".npz")):
         raise ValueError(f"--output: expected a .csv or .npz file name, got {args.output!r}")
     speed = parse_schedule(args.speed, "--speed")
@@ -117,6 +176,8 @@ def run(args) -> int:
                             nonlinear_inertia=not args.no_nonlinear_inertia)
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    if args.bag:
+        return _print_bag_run(args, model, *_run_bag(args, model, speed, flap_command, limits))
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
                        integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
                        atol=1e-12, limits=limits, min_substeps=args.substeps)
@@ -154,4 +215,29 @@ def run(args) -> int:
         print("  decayed: no LCO")
     else:
         print("  not settled (still growing, or stopped): no LCO measured")
+    return 0
+
+
+def _print_bag_run(args, model, view, info) -> int:
+    summary = lco_summary(view, args.window)
+    result = {**summary, "final_time_s": info["final_time_s"], "valid": info["valid"], "reason": info["reason"],
+              "speed_mps": info["speed_mps"], "modes": list(args.modes), "aero_model": model.aero.name,
+              "integrator": "fixed", "dt_s": args.dt, "substeps": info["substeps"], "h_lambda_max": info["h_lambda_max"],
+              "nonlinear_stiffness": info["nonlinear_stiffness"], "nonlinear_inertia": info["nonlinear_inertia"],
+              "kick_tip_velocity_mps": args.kick, "wall_time_s": info["wall_time_s"], "bag": info["bag"]}
+    if args.json:
+        print_json(result)
+        return 0
+    bag = info["bag"]
+    print(f"{model.model.name}: {model.aero.name}, P={args.modes[0]} Q={args.modes[1]}, {result['final_time_s']:.3f} s "
+          f"simulated in {info['wall_time_s']:.1f} s ({bag['real_time_factor']:.1f}x real time), bag {bag['path']}: "
+          f"{sum(bag['counts'].values())} messages on {len(bag['counts'])} topics")
+    if not info["valid"]:
+        print(f"  stopped: {info['reason']}")
+    lco = summary["lco"]
+    if lco is not None:
+        print(f"  LCO: tip deflection amplitude {lco['tip_deflection_amplitude_m']:.4f} m, tip twist amplitude "
+              f"{lco['tip_twist_amplitude_deg']:.3f} deg, {lco['frequency_hz']:.4f} Hz")
+    elif summary["decayed"]:
+        print("  decayed: no LCO")
     return 0

@@ -1,0 +1,233 @@
+"""Bags straight from the model: the rosbag2 (MCAP) bag wing_sim_node + wing_sim_recorder would write,
+without ROS (`wing-sim simulate --bag`, `wing-sim sweep --bag`; no rclpy).
+
+`run_to_bag` steps a `Simulator` tick by tick as the node's `tick()` does (kick before the step, the
+airspeed given to the model, its rate over the tick, flap commands through the actuators) and writes
+per tick the node's state topics (~/tip_state, ~/modal_state, ~/tip_pose, ~/root_loads,
+~/applied_inputs), ~/wing_shape at shape_rate_hz and /diagnostics at diagnostics_rate_hz of
+simulated time (the model's keys only: what the node adds is wall-clock timing). The messages are
+built by the contract's layouts (wing_sim_msgs_py.layouts, the same functions the node's
+conversions use) as rosbags typestore classes and serialized by rosbags (CDR, little endian).
+Topics, types, type hashes, offered QoS (as rmw_fastrtps reports the contract's profiles in the
+graph and the recorder stores them), custom_data keys and header stamps are the recorder's; the bag
+(log) time of a message is its stamp (the recorder's is the reception time, or /clock with
+--use-sim-time).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Callable, Sequence
+
+import numpy as np
+
+from wing_sim_msgs_py import layouts, topics
+
+__all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_bag", "STATE_TOPICS"]
+
+STATE_TOPICS = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
+
+
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+_NUMPY = {"float64": np.float64, "float32": np.float32, "int8": np.int8, "uint8": np.uint8, "int16": np.int16,
+          "uint16": np.uint16, "int32": np.int32, "uint32": np.uint32, "int64": np.int64, "uint64": np.uint64,
+          "byte": np.uint8, "char": np.uint8, "bool": np.bool_}
+
+
+def _factory(store, type_name: str, cache: dict) -> Callable:
+    """Keyword constructor of a rosbags message class: omitted fields at their ROS defaults,
+    primitive arrays given as lists stored as numpy arrays (what rosbags serializes)."""
+    if type_name in cache:
+        return cache[type_name]
+    from rosbags.typesys.store import Nodetype
+
+    cls = store.types[type_name]
+    _, fields = store.fielddefs[type_name]
+    defaults, arrays = {}, {}
+    for name, (kind, detail) in fields:
+        if kind == Nodetype.BASE:
+            prim = detail[0]
+            defaults[name] = (lambda: "") if prim == "string" else (lambda: False) if prim == "bool" else \
+                (lambda: 0.0) if prim.startswith("float") else (lambda: 0)
+        elif kind == Nodetype.NAME:
+            defaults[name] = (lambda sub=detail: _factory(store, sub, cache)())
+        elif kind in (Nodetype.SEQUENCE, Nodetype.ARRAY):
+            (sub_kind, sub), size = detail
+            dtype = _NUMPY.get(sub[0]) if sub_kind == Nodetype.BASE else None
+            if dtype is not None:
+                arrays[name] = dtype
+                defaults[name] = (lambda d=dtype, n=(size if kind == Nodetype.ARRAY else 0): np.zeros(n, d))
+            elif sub_kind == Nodetype.NAME and kind == Nodetype.ARRAY:
+                defaults[name] = (lambda s=sub, n=size: [_factory(store, s, cache)() for _ in range(n)])
+            else:
+                defaults[name] = (lambda n=(size if kind == Nodetype.ARRAY else 0): [""] * n)
+    names = [name for name, _ in fields]
+
+    def build(**kwargs):
+        values = {}
+        for name in names:
+            if name in kwargs:
+                v = kwargs[name]
+                values[name] = np.asarray(v, dtype=arrays[name]) if name in arrays else v
+            else:
+                values[name] = defaults[name]()
+        return cls(**values)
+
+    cache[type_name] = build
+    return build
+
+
+def rosbags_messages(store=None) -> SimpleNamespace:
+    """The layouts' message namespace for rosbags (wing_sim_msgs_py.layouts): a keyword constructor
+    per type of layouts.TYPES, an `m.Time` class check, `byte` fields as ints."""
+    store = store or _typestore()
+    cache: dict = {}
+    ns = SimpleNamespace(byte=int, store=store)
+    for short, full in layouts.TYPES.items():
+        setattr(ns, short, _factory(store, full, cache))
+    ns.Time = store.types["builtin_interfaces/msg/Time"]      # a class: layouts.time's isinstance check
+    return ns
+
+
+def offered_qos() -> list:
+    """The offered QoS the recorder stores for every wing topic: what rmw_fastrtps reports in the
+    graph for the contract's profiles (all RELIABLE, VOLATILE; history and depth are not reported:
+    UNKNOWN and 0; deadline, lifespan and lease infinite), read from a recorded bag's metadata."""
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+
+    infinite = QosTime(9223372036, 854775807)
+    return [Qos(QosHistory.UNKNOWN, 0, QosReliability.RELIABLE, QosDurability.VOLATILE, infinite, infinite,
+                QosLiveliness.AUTOMATIC, infinite, False)]
+
+
+class BagFile:
+    """A rosbag2 (MCAP, version 9) bag written from messages built with `rosbags_messages`."""
+
+    def __init__(self, path, custom_data: dict | None = None, store=None):
+        from rosbags.rosbag2 import StoragePlugin, Writer
+
+        self.path = Path(path)
+        if self.path.exists():
+            raise ValueError(f"--bag: {self.path} exists already (a bag is never overwritten)")
+        self.store = store or _typestore()
+        self.counts: dict[str, int] = {}
+        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        for key, value in (custom_data or {}).items():
+            self._writer.set_custom_data(str(key), str(value))
+        self._writer.open()
+        self._connections: dict[str, tuple] = {}
+
+    def write(self, topic: str, msgtype: str, t_ns: int, msg) -> None:
+        conn = self._connections.get(topic)
+        if conn is None:
+            conn = self._connections[topic] = (self._writer.add_connection(
+                topic, msgtype, typestore=self.store, offered_qos_profiles=offered_qos()), msgtype)
+            self.counts[topic] = 0
+        self._writer.write(conn[0], int(t_ns), bytes(self.store.serialize_cdr(msg, msgtype)))
+        self.counts[topic] += 1
+
+    def close(self, custom_data: dict | None = None) -> dict[str, int]:
+        for key, value in (custom_data or {}).items():
+            self._writer.set_custom_data(str(key), str(value))
+        self._writer.close()
+        return dict(self.counts)
+
+
+@dataclass(frozen=True)
+class RunInputs:
+    """What a run applies, as functions of simulated time t (s) at the start of each tick: airspeed
+    given to the model (m/s), flap commands (rad, one per flap, or None), kick instants (s) with the
+    tip-velocity impulse (m/s) of each."""
+
+    airspeed_mps: Callable[[float], float]
+    flap_command_rad: Callable[[float], Sequence[float] | None] = lambda t: None
+    kicks: tuple = ()
+
+
+def _diagnostic_values(sim, st, airspeed: float, flutter: float, divergence: float) -> tuple[int, str, dict]:
+    valid = bool(st.valid)
+    values = {"sim_time_s": st.time_s, "ticks": st.ticks, "rate_hz": round(1.0 / sim.dt_s),
+              "model_valid": valid, "error": "" if valid else st.reason, "airspeed_mps": airspeed,
+              "linear_flutter_speed_mps": flutter, "linear_divergence_speed_mps": divergence,
+              "flutter_margin": (flutter - airspeed) / flutter}
+    if not valid:
+        return 2, f"halted: {st.reason} (call ~/reset)", values
+    if airspeed > flutter:
+        return 1, (f"airspeed {airspeed:.2f} m/s above the linear flutter speed {flutter:.2f} m/s "
+                   "(limit-cycle oscillation)"), values
+    return 0, "running", values
+
+
+def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz: float = 20.0, shape_points: int = 33,
+               diagnostics_rate_hz: float = 1.0, node_name: str = topics.NODE_NAME, parameters: dict | None = None,
+               store=None) -> dict:
+    """Step `sim` (a wing_sim Simulator, from rest or where it is) for duration_s s as the node does
+    and write the bag at `path`. parameters: the node parameters to store as wing_sim.param.<name>.
+    Returns {"counts": {topic: n}, "ticks": n, "valid": bool, "reason": str, "tip": (N, 5) array of
+    stamp s, tip deflection m, twist rad, their rates}."""
+    from wing_sim.realtime.parameters import linear_stability_speeds
+
+    m = rosbags_messages(store)
+    names = {e: topics.fully_qualified(e.name, node_name) for e in topics.RECORDED_TOPICS}
+    custom = {"wing_sim.bags.writer": "wing_sim.bags.writer.run_to_bag",
+              "wing_sim.topics": ",".join(names[e] for e in STATE_TOPICS + (topics.WING_SHAPE, topics.DIAGNOSTICS))}
+    custom.update({f"wing_sim.param.{k}": v for k, v in (parameters or {}).items()})
+    bag = BagFile(path, custom, m.store)
+    dt = sim.dt_s
+    n_ticks = int(round(duration_s / dt))
+    rate_hz = round(1.0 / dt)
+    shape_every = max(1, round(rate_hz / shape_rate_hz)) if shape_rate_hz > 0 else 0
+    diag_every = max(1, round(rate_hz / diagnostics_rate_hz)) if diagnostics_rate_hz > 0 else 0
+    kicks = {int(round(t / dt)): float(v) for t, v in inputs.kicks}
+    flutter, divergence = linear_stability_speeds(sim.model)
+    span_m = float(sim.shape(2)[0][-1])
+    n_bending = sim.model.structure.basis.n_bending
+    tip = np.empty((n_ticks, 5))
+    previous = float(inputs.airspeed_mps(sim.time_s))
+    done = 0
+    for k in range(n_ticks):
+        t0 = sim.time_s
+        airspeed = float(inputs.airspeed_mps(t0))
+        command = inputs.flap_command_rad(t0)
+        command = np.zeros(sim.n_flaps) if command is None else np.asarray(command, float)
+        kick = kicks.get(sim.ticks, 0.0)
+        if kick:
+            sim.kick(tip_velocity_mps=kick)
+        sim.step(airspeed, command)
+        st = sim.state()
+        rate = (airspeed - previous) / dt
+        previous = airspeed
+        stamp = layouts.time(m, st.time_s)
+        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
+        write = bag.write
+        write(names[topics.TIP_STATE], topics.TIP_STATE.type, t_ns, layouts.tip_state(
+            m, stamp, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
+        write(names[topics.MODAL_STATE], topics.MODAL_STATE.type, t_ns, layouts.modal_state(m, stamp, st.eta, st.eta_d, n_bending))
+        write(names[topics.TIP_POSE], topics.TIP_POSE.type, t_ns, layouts.tip_pose(
+            m, stamp, span_m, st.tip_deflection_m, st.tip_twist_rad))
+        write(names[topics.ROOT_LOADS], topics.ROOT_LOADS.type, t_ns, layouts.root_loads(
+            m, stamp, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm))
+        write(names[topics.APPLIED_INPUTS], topics.APPLIED_INPUTS.type, t_ns, layouts.applied_inputs(
+            m, stamp, airspeed, rate, command, st.flap_rad, st.flap_rate_rad_s, kick))
+        if shape_every and st.ticks % shape_every == 0:
+            s_m, v_m, _ = sim.shape(int(shape_points))
+            write(names[topics.WING_SHAPE], topics.WING_SHAPE.type, t_ns, layouts.wing_shape(m, stamp, s_m, v_m))
+        if diag_every and st.ticks % diag_every == 0:
+            level, message, values = _diagnostic_values(sim, st, airspeed, flutter, divergence)
+            write(names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, t_ns,
+                  layouts.diagnostics(m, st.time_s, level, message, values, node_name))
+        tip[k] = (st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s)
+        done = k + 1
+        if not st.valid:
+            break
+    counts = bag.close({"wing_sim.dropped_messages": 0, "wing_sim.lost_messages": 0,
+                        **{f"wing_sim.lost_messages.{t}": 0 for t in bag.counts}})
+    st = sim.state()
+    return {"counts": counts, "ticks": done, "valid": bool(st.valid), "reason": st.reason, "tip": tip[:done]}

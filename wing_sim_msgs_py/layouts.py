@@ -1,0 +1,181 @@
+"""The one definition of every wing_sim message layout, independent of the message library (no ROS import).
+
+Each function builds a message through `m`, a namespace of constructors named like the ROS types
+(`m.JointState(header=..., name=..., ...)`, keyword arguments only, omitted fields at their
+defaults) plus `m.byte(int)` for `byte` fields:
+- `wing_sim_msgs_py.conversions` passes the rclpy message classes (the node, the tools that publish);
+- `wing_sim.bags.writer` passes rosbags typestore classes (bags written straight from the model,
+  serialized by rosbags without rclpy).
+So the node and `wing-sim simulate --bag` cannot drift apart in what a topic carries.
+Arrays are passed as lists of Python floats; `m` converts them to what its library stores.
+
+Frame `wing_root` (topics.FRAME_ROOT): x forward, y root -> tip along the undeformed elastic axis,
+z up. Bending v (m, up) is +z; a nose-up twist phi (rad) is a rotation of -phi about +y; a tip-up
+root bending moment is +x; a nose-up root torsion moment is -y.
+"""
+from __future__ import annotations
+
+import math
+from typing import Mapping
+
+import numpy as np
+
+from wing_sim_msgs_py import topics
+
+__all__ = ["TYPES", "LINE_STRIP", "ADD", "PROGRESS_WAITING", "time", "floats", "value_text",
+           "joint_state", "tip_state", "modal_state", "tip_pose", "root_loads", "wing_shape", "applied_inputs",
+           "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress"]
+
+TYPES = {
+    "Time": "builtin_interfaces/msg/Time", "Header": "std_msgs/msg/Header",
+    "JointState": "sensor_msgs/msg/JointState", "TimeReference": "sensor_msgs/msg/TimeReference",
+    "PoseStamped": "geometry_msgs/msg/PoseStamped", "Pose": "geometry_msgs/msg/Pose",
+    "Point": "geometry_msgs/msg/Point", "Quaternion": "geometry_msgs/msg/Quaternion",
+    "WrenchStamped": "geometry_msgs/msg/WrenchStamped", "Wrench": "geometry_msgs/msg/Wrench",
+    "Vector3": "geometry_msgs/msg/Vector3", "Marker": "visualization_msgs/msg/Marker",
+    "ColorRGBA": "std_msgs/msg/ColorRGBA", "Float64": "std_msgs/msg/Float64",
+    "Float64MultiArray": "std_msgs/msg/Float64MultiArray", "MultiArrayLayout": "std_msgs/msg/MultiArrayLayout",
+    "MultiArrayDimension": "std_msgs/msg/MultiArrayDimension", "DiagnosticArray": "diagnostic_msgs/msg/DiagnosticArray",
+    "DiagnosticStatus": "diagnostic_msgs/msg/DiagnosticStatus", "KeyValue": "diagnostic_msgs/msg/KeyValue",
+    "Clock": "rosgraph_msgs/msg/Clock",
+}
+"""Constructor name in `m` -> ROS type string, for every type the layouts build."""
+
+LINE_STRIP, ADD = 4, 0            # visualization_msgs/Marker constants
+PROGRESS_WAITING = "waiting"      # header.frame_id of a recorder progress report sent before anything was written
+
+
+def time(m, time_s):
+    """builtin_interfaces/Time for a time in seconds (rounded to the nanosecond); an m.Time passes through."""
+    if isinstance(time_s, m.Time):
+        return time_s
+    t = float(time_s)
+    if not math.isfinite(t) or t < 0.0:
+        raise ValueError(f"time_s must be finite and >= 0, got {time_s!r}")
+    sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    return m.Time(sec=sec, nanosec=nanosec)
+
+
+def floats(values, n: int | None = None, what: str = "values") -> list[float]:
+    """values as a flat list of Python floats (checked to have n entries)."""
+    out = np.asarray(values, dtype=float).ravel()
+    if n is not None and out.size != n:
+        raise ValueError(f"{what} must have {n} entries, got {out.size}")
+    return out.tolist()
+
+
+def _header(m, time_s, frame_id: str = topics.FRAME_ROOT):
+    return m.Header(stamp=time(m, time_s), frame_id=frame_id)
+
+
+def joint_state(m, time_s, names, position, velocity, effort=None):
+    """sensor_msgs/JointState in wing_root; effort zeros where unused (rclpy's serializer pads an
+    empty last array in a way rosbags' CDR reader rejects: PLATFORM-NOTES)."""
+    n = len(names)
+    return m.JointState(header=_header(m, time_s), name=list(names), position=floats(position, n, "position"),
+                        velocity=floats(velocity, n, "velocity"),
+                        effort=floats(np.zeros(n) if effort is None else effort, n, "effort"))
+
+
+def tip_state(m, time_s, tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s):
+    """~/tip_state: joints tip_deflection (m, m/s), tip_twist (rad, rad/s); effort zeros."""
+    return joint_state(m, time_s, topics.TIP_JOINTS, [tip_deflection_m, tip_twist_rad],
+                       [tip_deflection_rate_mps, tip_twist_rate_rad_s])
+
+
+def modal_state(m, time_s, eta, eta_d, n_bending: int):
+    """~/modal_state: joints bending_1..P, torsion_1..Q; position eta, velocity eta_d; effort zeros."""
+    eta = np.asarray(eta, dtype=float)
+    if not 0 <= n_bending <= eta.size:
+        raise ValueError(f"n_bending must be in 0..{eta.size}, got {n_bending}")
+    return joint_state(m, time_s, topics.modal_joint_names(n_bending, eta.size - n_bending), eta, eta_d)
+
+
+def tip_pose(m, time_s, span_m, tip_deflection_m, tip_twist_rad):
+    """~/tip_pose in wing_root: position (0, span_m, tip_deflection_m); orientation = twist
+    (rotation of -tip_twist_rad about +y). Bending slope is not in the orientation."""
+    half = -0.5 * float(tip_twist_rad)
+    pose = m.Pose(position=m.Point(x=0.0, y=float(span_m), z=float(tip_deflection_m)),
+                  orientation=m.Quaternion(x=0.0, y=math.sin(half), z=0.0, w=math.cos(half)))
+    return m.PoseStamped(header=_header(m, time_s), pose=pose)
+
+
+def root_loads(m, time_s, root_shear_n, root_bending_moment_nm, root_torsion_nm):
+    """~/root_loads in wing_root: force.z = shear, torque.x = bending moment, torque.y = -torsion."""
+    wrench = m.Wrench(force=m.Vector3(x=0.0, y=0.0, z=float(root_shear_n)),
+                      torque=m.Vector3(x=float(root_bending_moment_nm), y=-float(root_torsion_nm), z=0.0))
+    return m.WrenchStamped(header=_header(m, time_s), wrench=wrench)
+
+
+def wing_shape(m, time_s, s_m, v_m, line_width_m: float = 0.05, rgba=(0.1, 0.4, 0.9, 1.0), marker_id: int = 0):
+    """~/wing_shape: LINE_STRIP through (0, s, v(s)) in wing_root (ns topics.SHAPE_NAMESPACE)."""
+    s = floats(s_m)
+    v = floats(v_m, len(s), "v_m")
+    r, g, b, a = (float(c) for c in rgba)
+    return m.Marker(header=_header(m, time_s), ns=topics.SHAPE_NAMESPACE, id=int(marker_id), type=LINE_STRIP,
+                    action=ADD, pose=m.Pose(position=m.Point(x=0.0, y=0.0, z=0.0),
+                                            orientation=m.Quaternion(x=0.0, y=0.0, z=0.0, w=1.0)),
+                    scale=m.Vector3(x=float(line_width_m), y=0.0, z=0.0), color=m.ColorRGBA(r=r, g=g, b=b, a=a),
+                    points=[m.Point(x=0.0, y=si, z=vi) for si, vi in zip(s, v)])
+
+
+def applied_inputs(m, time_s, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad, flap_rate_rad_s,
+                   kick_mps=0.0):
+    """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick (topics.input_joint_names).
+    position: m/s, rad, rad, m/s; velocity: m/s^2, 0, rad/s, 0; effort zeros."""
+    cmd = np.asarray(flap_command_rad, float).ravel()
+    n = cmd.size
+    flap = np.asarray(flap_rad, float).ravel()
+    rate = np.asarray(flap_rate_rad_s, float).ravel()
+    if flap.size != n or rate.size != n:
+        raise ValueError(f"flap_rad and flap_rate_rad_s must have {n} entries like flap_command_rad")
+    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps]])
+    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0]])
+    return joint_state(m, time_s, topics.input_joint_names(n), position, velocity)
+
+
+def value_text(value) -> str:
+    """A diagnostic value as text that round-trips (floats with repr, bools 'true'/'false')."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    return str(value)
+
+
+def diagnostics(m, time_s, level: int, message: str, values: Mapping[str, object], node_name: str = topics.NODE_NAME):
+    """/diagnostics: one status named '<node_name>: simulation' (levels 0 OK, 1 WARN, 2 ERROR, 3 STALE)."""
+    if int(level) not in (0, 1, 2, 3):
+        raise ValueError(f"level must be 0..3, got {level!r}")
+    status = m.DiagnosticStatus(level=m.byte(int(level)), name=f"{node_name}: {topics.DIAGNOSTIC_NAME}",
+                                message=str(message), hardware_id=topics.HARDWARE_ID,
+                                values=[m.KeyValue(key=str(k), value=value_text(v)) for k, v in values.items()])
+    return m.DiagnosticArray(header=m.Header(stamp=time(m, time_s), frame_id=""), status=[status])
+
+
+def clock(m, time_s):
+    """/clock: rosgraph_msgs/Clock of the simulated time (s)."""
+    return m.Clock(clock=time(m, time_s))
+
+
+def airspeed(m, airspeed_mps: float):
+    """std_msgs/Float64 airspeed command, m/s."""
+    return m.Float64(data=float(airspeed_mps))
+
+
+def control_surfaces(m, flap_rad):
+    """std_msgs/Float64MultiArray of flap commands, rad, one entry per flap (dimension label 'flaps')."""
+    data = floats(flap_rad)
+    layout = m.MultiArrayLayout(dim=[m.MultiArrayDimension(label="flaps", size=len(data), stride=len(data))],
+                                data_offset=0)
+    return m.Float64MultiArray(layout=layout, data=data)
+
+
+def recorder_progress(m, source: str, written_time_s: float | None):
+    """~/recorder_progress: time_ref (and header.stamp) = written_time_s, source = recorder name;
+    before anything is written time_ref is 0 and header.frame_id is 'waiting'."""
+    t = time(m, 0.0 if written_time_s is None else written_time_s)
+    return m.TimeReference(header=m.Header(stamp=t, frame_id=PROGRESS_WAITING if written_time_s is None else ""),
+                           time_ref=time(m, t), source=str(source))
