@@ -31,6 +31,9 @@ setup(
         "mcap",
         "mcap-ros2-support",
         "numba",
+        "dask[distributed]",  # the study runner (wing_sim.studies): LocalCluster or an existing scheduler
+        "tqdm",  # progress bar of long studies
+        "pyarrow",  # study tables in Parquet (also a dependency of rerun-sdk)
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a
     # sourced ROS install under colcon, so they are an extra rather than a hard requirement.

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "wing_from_dict", "preset_path", "PRESETS_DIR"]
+__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "read_wing_data", "wing_keys", "wing_from_dict",
+           "preset_path", "PRESETS_DIR"]
 
 def _presets_dir() -> Path:
     """config/wings of the source tree, or share/wing_sim/config/wings of an installed package."""
@@ -232,8 +233,12 @@ def preset_path(name: str) -> Path:
     return PRESETS_DIR / f"{name}.yaml"
 
 
-def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
-    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+def read_wing_data(spec: str | os.PathLike) -> dict:
+    """The mapping of a wing file (preset name or YAML path), unvalidated, with its `name` filled in.
+
+    Plain data a study can ship to remote workers and edit key by key before `wing_from_dict`
+    validates it. Raises WingFileError for a missing preset, an unreadable file or bad YAML.
+    """
     path = Path(spec)
     if not path.suffix and not path.exists():
         path = preset_path(str(spec))
@@ -246,4 +251,16 @@ def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
         raise WingFileError(f"wing: cannot read {path}: {exc.strerror}") from None
     except yaml.YAMLError as exc:
         raise WingFileError(f"wing: {path} is not valid YAML: {exc}") from None
-    return wing_from_dict(data, name=path.stem)
+    if isinstance(data, dict):
+        data = {**data, "name": str(data.get("name", path.stem))}
+    return data
+
+
+def wing_keys(kind: str = "wing") -> tuple[str, ...]:
+    """The numeric keys a wing file of this kind ('wing' or 'typical_section') accepts."""
+    return tuple(_SECTION_KEYS if kind == "typical_section" else _WING_KEYS)
+
+
+def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
+    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+    return wing_from_dict(read_wing_data(spec))

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
-           "print_json", "parse_range"]
+           "print_json", "parse_range", "add_study_arguments", "model_spec_from_args", "vary_axes", "run_study_from_args"]
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> None:
@@ -111,3 +111,95 @@ def parse_range(text: str) -> np.ndarray:
         return np.array([float(x) for x in text.split(",")])
     except ValueError:
         raise ValueError(f"--speeds: expected START:STOP:STEP with STOP > START and STEP > 0, or a,b,c; got {text!r}") from None
+
+
+def add_study_arguments(parser: argparse.ArgumentParser, what: str) -> None:
+    """Options of the commands that run many independent runs (wing_sim.studies): where and what out."""
+    parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
+                        help=f"{what} over a wing-file key or model option, N values from START to STOP "
+                        "(or KEY=a,b,c); repeat for a grid")
+    parser.add_argument("--jobs", type=int, default=0, help="worker processes of the embedded dask LocalCluster "
+                        "(default: all cores)")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="run on an existing dask scheduler instead (its workers need wing_sim installed); "
+                        "'serial': one run after another in this process")
+    parser.add_argument("--table", metavar="STEM", help="write every run, inputs and outputs, to STEM.csv and STEM.parquet")
+
+
+def model_spec_from_args(args) -> dict:
+    """The model part of a run spec (wing mapping, modes, aerodynamics, switches), checked."""
+    from wing_sim.dynamics.aeroelastic import AERO_MODELS
+    from wing_sim.wing import load_wing, read_wing_data, wing_keys
+
+    if args.aero not in AERO_MODELS:
+        raise ValueError(f"--aero: unknown model {args.aero!r}")
+    p, q = args.modes
+    if p < 1 or q < 1:
+        raise ValueError(f"--modes: need at least 1 bending and 1 torsion mode, got {p} {q}")
+    wing, data = load_wing(args.wing), read_wing_data(args.wing)  # a bad file fails here, with the key named
+    data.update({k: getattr(wing, k) for k in wing_keys(wing.kind) if k in data})  # numbers, as validated
+    return {"wing": data, "bending_modes": p, "torsion_modes": q, "aero_model": args.aero,
+            "aero_options": aero_options(args), "damping_ratio": args.damping,
+            "nonlinear_stiffness": not getattr(args, "no_nonlinear_stiffness", True),
+            "nonlinear_inertia": not getattr(args, "no_nonlinear_inertia", True)}
+
+
+def vary_axes(args, base: dict, options: tuple[str, ...]) -> list[tuple[str, list]]:
+    """The --vary options as grid axes [(key, values)], each key checked against the base spec."""
+    from wing_sim.studies.specs import check_vary_key, parse_vary
+
+    axes = []
+    for text in args.vary:
+        key, values = parse_vary(text)
+        if key in (k for k, _ in axes):
+            raise ValueError(f"--vary {key}: given twice")
+        if key == "structural_damping_ratio" and base["damping_ratio"] is not None:
+            raise ValueError("--vary structural_damping_ratio: conflicts with --damping")
+        check_vary_key(key, values, base, options)
+        axes.append((key, values))
+    return axes
+
+
+def _check_scheduler(args) -> str | None:
+    if args.jobs < 0:
+        raise ValueError(f"--jobs: must be >= 0, got {args.jobs}")
+    text = args.scheduler
+    if text is None or text == "serial":
+        return text
+    if not text.startswith(("tcp://", "tls://", "ucx://", "inproc://")) or ":" not in text.split("://", 1)[1]:
+        raise ValueError(f"--scheduler: expected tcp://HOST:PORT or 'serial', got {text!r}")
+    return text
+
+
+def run_study_from_args(args, task, specs: list[dict], label: str):
+    """Run the study the options describe; on Ctrl-C write the partial table, say so, exit 130.
+
+    Returns the StudyResult, or None after an interruption (the caller returns 130 then).
+    """
+    from wing_sim.studies.runner import StudyInterrupted, run_study
+
+    scheduler = _check_scheduler(args)
+    progress = not args.json and sys.stderr.isatty()
+    try:
+        result = run_study(task, specs, scheduler=scheduler, workers=args.jobs, progress=progress, label=label)
+    except StudyInterrupted as stop:
+        done = stop.result
+        where = ""
+        if args.table and done.records:
+            where = "; partial table written to " + " and ".join(map(str, _write_table(args.table, specs, done)))
+        print(f"wing-sim {label}: interrupted, {len(done.records)} of {done.n_runs} runs finished{where}",
+              file=sys.stderr)
+        return None
+    except OSError as exc:
+        if scheduler:
+            raise OSError(f"--scheduler: {exc}") from None
+        raise
+    if args.table:
+        _write_table(args.table, specs, result)
+    return result
+
+
+def _write_table(stem: str, specs: list[dict], result):
+    from wing_sim.studies.table import table_rows, write_table
+
+    return write_table(table_rows(specs, result.records, result.timings), stem)

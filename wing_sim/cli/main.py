@@ -1,4 +1,4 @@
-"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, lift, bag).
+"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, flutter-map, lift, bag).
 
 Each subcommand lives in wing_sim/cli/<name>.py with `add_arguments(parser)` and `run(args) -> int`.
 Errors (bad wing files, bad options) print one line `wing-sim: error: ...` and exit non-zero.
@@ -16,7 +16,8 @@ COMMANDS = {
     "flutter": "linear flutter analysis: eigen sweep, flutter and divergence speeds, V-g/V-omega",
     "linearize": "export the linear state space x' = A x + B u, y = C x at an airspeed (.npz)",
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
-    "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram)",
+    "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram), over further keys with --vary",
+    "flutter-map": "linear flutter speed over one or two wing-file keys or model options (--vary)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze",
 }
@@ -28,9 +29,9 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
     modules = {}
     for name, help_text in COMMANDS.items():
         try:
-            module = importlib.import_module(f"wing_sim.cli.{name}")
+            module = importlib.import_module(f"wing_sim.cli.{name.replace('-', '_')}")
         except ModuleNotFoundError as exc:
-            if exc.name != f"wing_sim.cli.{name}":
+            if exc.name != f"wing_sim.cli.{name.replace('-', '_')}":
                 raise
             continue  # not built yet
         modules[name] = module
