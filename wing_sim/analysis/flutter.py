@@ -4,6 +4,14 @@
 range (V-g and V-omega data). `flutter_analysis` finds the flutter speed by root-finding on the
 critical damping (largest real part of an oscillatory eigenvalue) and the divergence speed by
 root-finding on det A(U) (a real eigenvalue through zero). Speeds in m/s, frequencies in rad/s.
+
+Without a grid from the caller the search adapts to the wing: it starts on 1..100 m/s in 1 m/s
+steps and extends in 50 m/s blocks until both the flutter and the divergence speed are found, up to
+`SEARCH_LIMIT_MPS` = Mach 0.6 at sea level (204 m/s). The aerodynamic models are incompressible:
+beyond Mach 0.6 the Prandtl-Glauert factor 1/sqrt(1 - M^2) exceeds 1.25, so a speed found there
+would be no result of these models. Above `INCOMPRESSIBLE_LIMIT_MPS` (Mach 0.3, 102 m/s; factor
+1.05) a result stands but compressibility, which these models leave out, starts to matter.
+`FlutterResult.searched_mps` says which range was searched.
 """
 from __future__ import annotations
 
@@ -15,7 +23,14 @@ from scipy.optimize import brentq, linear_sum_assignment
 from wing_sim.dynamics.aeroelastic import AeroelasticModel
 from wing_sim.structure.galerkin import natural_frequencies_rad_s
 
-__all__ = ["FlutterSweep", "FlutterResult", "eigen_sweep", "flutter_analysis", "critical_damping"]
+__all__ = ["FlutterSweep", "FlutterResult", "eigen_sweep", "flutter_analysis", "critical_damping",
+           "SEA_LEVEL_SOUND_SPEED_MPS", "INCOMPRESSIBLE_LIMIT_MPS", "SEARCH_LIMIT_MPS"]
+
+SEA_LEVEL_SOUND_SPEED_MPS = 340.3          # ISA sea level, 15 degC
+INCOMPRESSIBLE_LIMIT_MPS = 0.3 * SEA_LEVEL_SOUND_SPEED_MPS   # Mach 0.3: compressibility starts to matter
+SEARCH_LIMIT_MPS = 0.6 * SEA_LEVEL_SOUND_SPEED_MPS           # Mach 0.6: the automatic search stops here
+_FIRST_GRID_MPS = (1.0, 100.0, 1.0)        # start, stop, step of the first block of the automatic search
+_BLOCK_MPS = 50.0                          # each extension of the automatic search
 
 
 @dataclass(frozen=True)
@@ -55,6 +70,8 @@ class FlutterResult:
     divergence_speed_mps: float | None
     sweep: FlutterSweep | None
     unstable_at_lowest_speed: bool = False  # an oscillatory root already grows at the first grid speed
+    searched_mps: tuple[float, float] = (float("nan"), float("nan"))  # lowest and highest grid speed, m/s
+    adaptive: bool = False                  # the grid was the automatic search's (else the caller's)
 
 
 def _eigenvalues(model: AeroelasticModel, airspeed_mps: float) -> np.ndarray:
@@ -136,24 +153,47 @@ def _first_crossing(f, speeds: np.ndarray, values: np.ndarray, tol: float, accep
     return None
 
 
+def _automatic_grid(stop_mps: float) -> np.ndarray:
+    start, _, step = _FIRST_GRID_MPS
+    return np.arange(start, stop_mps + 0.5 * step, step)
+
+
 def flutter_analysis(model: AeroelasticModel, speeds_mps=None, tol_mps: float = 1e-4,
-                     track: bool = True) -> FlutterResult:
+                     track: bool = True, on_speed=None) -> FlutterResult:
     """Flutter (complex pair crossing) and divergence (real root crossing) speeds over the range.
 
-    speeds_mps: the coarse grid that brackets the crossings (default 1..100 m/s in 1 m/s steps);
-    each crossing is then refined by Brent's method to tol_mps. track=False skips the V-g sweep.
+    speeds_mps: the coarse grid that brackets the crossings; None: the automatic search of the
+    module docstring (1..100 m/s, extended in 50 m/s blocks up to SEARCH_LIMIT_MPS until both
+    are found). Each crossing is refined by Brent's method to tol_mps (> 0). track=False skips the
+    V-g sweep. on_speed(U), if given, is called after each grid speed is evaluated (progress).
     """
-    speeds = np.arange(1.0, 100.5, 1.0) if speeds_mps is None else np.asarray(speeds_mps, dtype=float)
+    if not (tol_mps > 0 and np.isfinite(tol_mps)):
+        raise ValueError(f"tol_mps: must be a positive speed tolerance, got {tol_mps!r}")
+    adaptive = speeds_mps is None
+    speeds = _automatic_grid(_FIRST_GRID_MPS[1]) if adaptive else np.asarray(speeds_mps, dtype=float)
     floor = _static_floor_rad_s(model)
     growth = lambda U: critical_damping(model, U, floor)[0]
     # a real pair that merges into a complex pair with a positive real part makes the critical damping
     # jump up at its birth, with a frequency at the floor: that is not an oscillation crossing zero
     oscillating = lambda U: critical_damping(model, U + tol_mps, floor)[1] > 2.0 * floor
-    g = np.array([growth(U) for U in speeds])
-    flutter = _first_crossing(growth, speeds, g, tol_mps, accept=oscillating)
     sign0 = _divergence_sign(model, speeds[0])
     flipped = lambda U: -sign0 * _divergence_sign(model, U)  # -1 before a real root crosses zero, +1 after
-    divergence = _first_crossing(flipped, speeds, np.array([flipped(U) for U in speeds]), tol_mps)
+    g, d = [], []
+    while True:
+        for U in speeds[len(g):]:
+            g.append(growth(U))
+            d.append(flipped(U))
+            if on_speed is not None:
+                on_speed(float(U))
+        flutter = _first_crossing(growth, speeds, np.array(g), tol_mps, accept=oscillating)
+        divergence = _first_crossing(flipped, speeds, np.array(d), tol_mps)
+        if not adaptive or (flutter is not None and divergence is not None):
+            break
+        wider = _automatic_grid(min(float(speeds[-1]) + _BLOCK_MPS, SEARCH_LIMIT_MPS))
+        if wider.size == speeds.size:
+            break                                  # the search limit is reached
+        speeds = wider
     frequency = critical_damping(model, flutter, floor)[1] if flutter is not None else None
     sweep = eigen_sweep(model, speeds) if track else None
-    return FlutterResult(flutter, frequency, divergence, sweep, bool(g[0] >= 0.0))
+    return FlutterResult(flutter, frequency, divergence, sweep, bool(g[0] >= 0.0),
+                         (float(speeds[0]), float(speeds[-1])), adaptive)

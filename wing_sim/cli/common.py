@@ -8,7 +8,7 @@ import sys
 import numpy as np
 
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
-           "print_json", "parse_range"]
+           "print_json", "parse_range", "check_writable", "progress"]
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> None:
@@ -85,6 +85,31 @@ def model_from_args(args, **flags):
     aero = getattr(args, "aero", "wagner")
     return build_model(wing, p, q, aero_model=aero, damping_ratio=args.damping,
                        **(aero_options(args) if hasattr(args, "aero") else {}), **flags)
+
+
+def check_writable(path: str | None, option: str) -> None:
+    """Refuse an output file whose folder does not exist or cannot be written, before any computing."""
+    import os
+    from pathlib import Path
+
+    if path is None:
+        return
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise ValueError(f"{option}: {path} is a directory; give a file name")
+    if not folder.is_dir():
+        raise ValueError(f"{option}: folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"{option}: folder {str(folder)!r} is not writable")
+
+
+def progress(args, total: int | None = None, desc: str = "", unit: str = "it"):
+    """A tqdm progress bar on stderr; silent with --json and when stderr is not a terminal."""
+    from tqdm import tqdm
+
+    quiet = bool(getattr(args, "json", False)) or not sys.stderr.isatty()
+    return tqdm(total=total, desc=desc, unit=unit, disable=quiet, leave=False, file=sys.stderr, dynamic_ncols=True)
 
 
 def _plain(value):

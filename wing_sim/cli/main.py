@@ -9,6 +9,9 @@ import argparse
 import importlib
 import sys
 
+from wing_sim import package_version
+from wing_sim.cli.common import check_writable
+
 __all__ = ["main", "COMMANDS"]
 
 COMMANDS = {
@@ -18,12 +21,16 @@ COMMANDS = {
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
     "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
-    "bag": "recorded runs: info, csv, rrd, analyze",
+    "bag": "recorded runs: info, csv, rrd, analyze, recover",
 }
+
+
+_OUTPUT_FILES = {"plot": "--plot", "spectrum": "--spectrum"}  # file-output options of any subcommand
 
 
 def _parser() -> tuple[argparse.ArgumentParser, dict]:
     parser = argparse.ArgumentParser(prog="wing-sim", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     modules = {}
     for name, help_text in COMMANDS.items():
@@ -45,6 +52,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        for dest, option in _OUTPUT_FILES.items():   # a bad output path fails before the computation
+            check_writable(getattr(args, dest, None), option)
         return int(modules[args.command].run(args) or 0)
     except (ValueError, OSError) as exc:  # WingFileError is a ValueError
         print(f"wing-sim {args.command}: error: {exc}", file=sys.stderr)
