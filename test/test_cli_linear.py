@@ -63,7 +63,7 @@ def test_linearize_exports_the_model_and_actuator_form(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (("flutter", "--wing", "no_such_wing"), "no preset named 'no_such_wing'"),
-    (("flutter", "--modes", "0", "2"), "--modes: need at least 1"),
+    (("flutter", "--modes", "0", "2"), "--modes: 1..30 bending and 1..30 torsion modes, got 0 2"),
     (("flutter", "--speeds", "40:30:1"), "--speeds: expected START:STOP:STEP"),
     (("linearize", "--speed", "-3", "-o", "x.npz"), "--speed: must be a positive airspeed"),
 ])

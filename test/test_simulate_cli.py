@@ -35,8 +35,8 @@ def test_simulate_lco_json_matches_its_own_time_history(capsys, tmp_path):
     assert out["decayed"] is False and lco["periodic"] is True
     assert 0 < lco["tip_twist_amplitude_deg"] < 8.0  # the seed's bound at 35 m/s (it used 5 modes)
     data = np.genfromtxt(csv_path, delimiter=",", names=True)
-    assert set(data.dtype.names) >= {"time_s", "tip_deflection_m", "tip_twist_rad", "bending_1", "torsion_2",
-                                     "torsion_2_rate", "flap_1_rad", "airspeed_mps"}
+    assert set(data.dtype.names) >= {"time_s", "tip_deflection_m", "tip_twist_rad", "bending_1_m", "torsion_2_rad",
+                                     "torsion_2_rate_rad_s", "bending_1_rate_mps", "flap_1_rad", "airspeed_mps"}
     again = analyze(data["time_s"], data["tip_twist_rad"])
     assert math.degrees(again.amplitude) == pytest.approx(lco["tip_twist_amplitude_deg"], rel=1e-9)
     assert data["time_s"][1] - data["time_s"][0] == pytest.approx(0.005)

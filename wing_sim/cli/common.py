@@ -8,17 +8,23 @@ import sys
 import numpy as np
 
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
-           "print_json", "parse_range", "check_writable", "progress"]
+           "print_json", "parse_range", "check_writable", "progress", "check_model_options", "warn_if_heavy", "many_modes", "seconds_per_tick",
+           "MAX_MODES"]
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> None:
     parser.add_argument("--wing", default="hale", help="preset name (config/wings/*.yaml: hale, typical_section, ...) "
                         "or a YAML path")
     parser.add_argument("--modes", nargs=2, type=int, default=(5, 5), metavar=("P", "Q"),
-                        help="bending and torsion mode counts (default 5 5)")
-    parser.add_argument("--damping", type=float, default=None, help="modal structural damping ratio (overrides file)")
+                        help=f"bending and torsion mode counts, 1..{MAX_MODES} each (default 5 5; the node takes "
+                             f"up to {NODE_MODES}; 3-5 converge, docs/nonlinear_results.md)")
+    parser.add_argument("--damping", type=float, default=None,
+                        help="modal structural damping ratio in [0, 1) of every mode (default: the wing file's)")
     if aero:
-        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"))
+        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"),
+                            help="unsteady aerodynamics: wagner (Jones' 2-state Wagner strips, default), peters2d "
+                                 "(Peters finite-state inflow per spanwise element: --states, --elements), peters3d "
+                                 "(Peters-He 3D inflow: --harmonics, --radial)")
         parser.add_argument("--states", type=int, default=None, help="Peters 2D inflow states N per element")
         parser.add_argument("--elements", type=int, default=None, help="Peters 2D spanwise elements Z")
         parser.add_argument("--harmonics", type=int, default=None, help="Peters-He 3D harmonics M")
@@ -28,6 +34,47 @@ def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> N
         parser.add_argument("--point-loads", dest="chord_average", action="store_false", default=None,
                             help="Peters-He 3D: pressure coefficients from point loads, no chord averaging")
     parser.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+
+
+MAX_MODES = 30   # per family, offline: 60 modes are ~12x the converged count and cost minutes per run
+NODE_MODES = 8   # what wing_sim_node accepts (realtime/parameters.py)
+
+
+def check_model_options(args) -> None:
+    """Refuse mode counts and a damping ratio outside their ranges, naming the option."""
+    p, q = args.modes
+    if not (1 <= p <= MAX_MODES and 1 <= q <= MAX_MODES):
+        raise ValueError(f"--modes: 1..{MAX_MODES} bending and 1..{MAX_MODES} torsion modes, got {p} {q}")
+    damping = getattr(args, "damping", None)
+    if damping is not None and not 0.0 <= damping < 1.0:
+        raise ValueError(f"--damping: a modal damping ratio in [0, 1), got {damping!r}")
+
+
+def many_modes(args) -> bool:
+    """More modes than the node runs: worth a cost estimate before the run."""
+    return max(args.modes) > NODE_MODES
+
+
+def warn_if_heavy(args, seconds: float, what: str) -> None:
+    """Tell a user who asked for more modes than the node runs how long the run will take (stderr)."""
+    p, q = args.modes
+    if many_modes(args):
+        print(f"wing-sim: warning: --modes {p} {q} (3-5 per family converge, docs/nonlinear_results.md): "
+              f"{what} will take about {seconds:.0f} s here", file=sys.stderr)
+
+
+def seconds_per_tick(model, args, airspeed_mps: float) -> float:
+    """Measured wall time of one fixed step (--dt, --substeps) of `model` at an airspeed, s."""
+    import time
+
+    from wing_sim.dynamics.simulator import Simulator
+
+    sim = Simulator(model, dt_s=args.dt, min_substeps=args.substeps)
+    sim.kick(0.01)
+    sim.advance(2, airspeed_mps)      # compiles, warms the caches
+    start = time.perf_counter()
+    sim.advance(20, airspeed_mps)
+    return (time.perf_counter() - start) / 20
 
 
 def add_marching_arguments(parser: argparse.ArgumentParser, duration_help: str) -> None:
@@ -42,7 +89,8 @@ def add_marching_arguments(parser: argparse.ArgumentParser, duration_help: str) 
                         help="validity limit on |tip deflection|, fraction of the span")
     parser.add_argument("--no-nonlinear-stiffness", action="store_true", help="drop the nonlinear stiffness terms")
     parser.add_argument("--no-nonlinear-inertia", action="store_true", help="drop the nonlinear inertia/damping terms")
-    parser.add_argument("--kick", type=float, default=0.5, help="initial tip velocity through bending mode 1, m/s")
+    parser.add_argument("--kick", type=float, default=0.5,
+                        help="initial tip velocity through bending mode 1, m/s, >= 0 (default 0.5; 0 = none)")
     parser.add_argument("--window", type=float, default=0.25, help="settled final window, fraction of the record")
 
 
@@ -63,6 +111,11 @@ def marching_limits(args):
         raise ValueError(f"--substeps: must be >= 1, got {args.substeps}")
     if not 0 < args.window <= 1:
         raise ValueError(f"--window: a fraction in (0, 1], got {args.window!r}")
+    if not (math.isfinite(args.kick) and args.kick >= 0):
+        raise ValueError(f"--kick: a tip-velocity magnitude >= 0 m/s (0 = no kick), got {args.kick!r}")
+    every = round(args.sample_dt / args.dt)
+    if every < 1 or abs(every * args.dt - args.sample_dt) > 1e-9 * args.sample_dt:
+        raise ValueError(f"--sample-dt: must be a multiple of --dt ({args.dt:g} s), got {args.sample_dt:g}")
     return ValidityLimits(math.radians(args.max_twist_deg), args.max_deflection)
 
 
@@ -78,9 +131,8 @@ def model_from_args(args, **flags):
     from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.wing import load_wing
 
+    check_model_options(args)
     p, q = args.modes
-    if p < 1 or q < 1:
-        raise ValueError(f"--modes: need at least 1 bending and 1 torsion mode, got {p} {q}")
     wing = load_wing(args.wing)
     aero = getattr(args, "aero", "wagner")
     return build_model(wing, p, q, aero_model=aero, damping_ratio=args.damping,

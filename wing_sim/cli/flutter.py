@@ -12,7 +12,8 @@ import time
 
 import numpy as np
 
-from wing_sim.cli.common import add_model_arguments, model_from_args, parse_range, print_json, progress
+from wing_sim.cli.common import (add_model_arguments, many_modes, model_from_args, parse_range, print_json, progress,
+                                 warn_if_heavy)
 
 
 def add_arguments(parser) -> None:
@@ -98,7 +99,13 @@ def run(args) -> int:
         raise ValueError(f"--tol: must be a positive speed tolerance in m/s, got {args.tol!r}")
     start = time.perf_counter()
     model = model_from_args(args)
-    with progress(args, total=None if speeds is None else speeds.size, desc="flutter search", unit="speed") as bar:
+    if many_modes(args):
+        tick = time.perf_counter()
+        model.linear_system(10.0)
+        np.linalg.eigvals(model.linear_system(10.0).A)
+        grid = 100 if speeds is None else speeds.size   # at least; each speed: eigenvalues, determinant, tracking
+        warn_if_heavy(args, 3 * grid * (time.perf_counter() - tick), f"the {'automatic ' if speeds is None else ''}search")
+    with progress(args, total=None if speeds is None else speeds.size, desc="flutter search", unit=" speeds") as bar:
         result = flutter_analysis(model, speeds, tol_mps=args.tol, on_speed=lambda U: bar.update(1))
     elapsed = time.perf_counter() - start
     aero = model.aero.name

@@ -56,8 +56,29 @@ def main(argv: list[str] | None = None) -> int:
             check_writable(getattr(args, dest, None), option)
         return int(modules[args.command].run(args) or 0)
     except (ValueError, OSError) as exc:  # WingFileError is a ValueError
-        print(f"wing-sim {args.command}: error: {exc}", file=sys.stderr)
+        print(f"wing-sim {args.command}: error: {as_options(str(exc))}", file=sys.stderr)
         return 2
+
+
+# library argument names -> the options that set them, so that an error names what the user wrote
+_OPTION_NAMES = {"airspeed_mps": "--speed", "sample_dt_s": "--sample-dt", "dt_s": "--dt", "duration_s": "--duration",
+                 "tip_velocity_mps": "--kick", "kick_tip_velocity_mps": "--kick", "flap_command_rad": "--flap",
+                 "structural_damping": "--damping", "damping_ratio": "--damping", "min_substeps": "--substeps",
+                 "tol_mps": "--tol", "rtol/atol": "--rtol", "states": "--states", "elements": "--elements",
+                 "harmonics": "--harmonics", "radial": "--radial", "window_fraction": "--window", "wing": "--wing"}
+
+
+def as_options(message: str) -> str:
+    """An error message of the library with its argument names replaced by the CLI's options: a
+    leading 'name:' always, a name with an underscore anywhere (plain words like 'states' only lead)."""
+    import re
+
+    head, sep, rest = message.partition(":")
+    if sep and head.strip() in _OPTION_NAMES:
+        message = _OPTION_NAMES[head.strip()] + sep + rest
+    names = sorted((n for n in _OPTION_NAMES if "_" in n), key=len, reverse=True)
+    return re.sub(r"(?<![\w-])(" + "|".join(map(re.escape, names)) + r")(?![\w])",
+                  lambda m: _OPTION_NAMES[m.group(1)], message)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import eigh
 
-from wing_sim.cli.common import add_model_arguments, print_json
+from wing_sim.cli.common import add_model_arguments, check_model_options, print_json
 
 
 def add_arguments(parser) -> None:
@@ -24,6 +24,7 @@ def run(args) -> int:
     from wing_sim.structure.galerkin import build_structure
     from wing_sim.wing import load_wing
 
+    check_model_options(args)
     wing = load_wing(args.wing)
     result = frequencies(build_structure(wing, *args.modes, damping_ratio=args.damping))
     if args.json:

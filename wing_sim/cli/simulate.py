@@ -12,7 +12,8 @@ import math
 
 import numpy as np
 
-from wing_sim.cli.common import add_marching_arguments, add_model_arguments, marching_limits, model_from_args, print_json
+from wing_sim.cli.common import (add_marching_arguments, add_model_arguments, check_writable, many_modes, marching_limits,
+                                 model_from_args, print_json, seconds_per_tick, warn_if_heavy)
 
 __all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
 
@@ -30,7 +31,29 @@ def parse_schedule(text: str, name: str):
             raise ValueError
     except ValueError:
         raise ValueError(f"{name}: expected a number or T0:V0,T1:V1,... with increasing times, got {text!r}") from None
-    return lambda t: float(np.interp(t, times, values))
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{name}: values must be finite, got {text!r}")
+    schedule = lambda t: float(np.interp(t, times, values))
+    schedule.values = values   # the corner values (the schedule lies between them)
+    return schedule
+
+
+def _extremes(schedule) -> tuple[float, float]:
+    """Smallest and largest value a parse_schedule result takes."""
+    values = getattr(schedule, "values", None)
+    values = np.atleast_1d(schedule if values is None else values)
+    return float(values.min()), float(values.max())
+
+
+def _warn_saturated(model, flap, text: str) -> None:
+    """stderr warning when the --flap command exceeds a flap's deflection limit (it is saturated)."""
+    import sys
+
+    low, high = _extremes(flap)
+    for k, f in enumerate(model.model.flaps):
+        if max(abs(low), abs(high)) > f.limit_rad:
+            print(f"wing-sim simulate: warning: --flap {text} exceeds flap {k + 1}'s limit_rad +-{f.limit_rad:g} rad "
+                  f"({model.model.name}); the actuator saturates it there", file=sys.stderr)
 
 
 def add_arguments(parser) -> None:
@@ -109,12 +132,19 @@ def run(args) -> int:
     limits = marching_limits(args)
     if args.output and not str(args.output).endswith((".csv", ".npz")):
         raise ValueError(f"--output: expected a .csv or .npz file name, got {args.output!r}")
+    check_writable(args.output, "--output")
     speed = parse_schedule(args.speed, "--speed")
     flap = parse_schedule(args.flap, "--flap")
-    if not callable(speed) and speed < 0:
-        raise ValueError(f"--speed: must be non-negative, got {speed}")
+    if _extremes(speed)[0] < 0:
+        raise ValueError(f"--speed: airspeeds must be non-negative, got {args.speed!r}")
+    if not (args.rtol > 0 and math.isfinite(args.rtol)):
+        raise ValueError(f"--rtol: must be a positive relative tolerance, got {args.rtol!r}")
     model = model_from_args(args, nonlinear_stiffness=not args.no_nonlinear_stiffness,
                             nonlinear_inertia=not args.no_nonlinear_inertia)
+    _warn_saturated(model, flap, args.flap)
+    if many_modes(args) and args.integrator == "fixed":
+        tick_s = seconds_per_tick(model, args, _extremes(speed)[1])
+        warn_if_heavy(args, tick_s * args.duration / args.dt, f"{args.duration:g} s of simulated time")
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,

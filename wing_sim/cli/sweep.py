@@ -14,7 +14,8 @@ import time
 
 import numpy as np
 
-from wing_sim.cli.common import add_marching_arguments, add_model_arguments, marching_limits, parse_range, print_json
+from wing_sim.cli.common import (add_marching_arguments, add_model_arguments, check_model_options, many_modes, marching_limits,
+                                 parse_range, print_json, progress, seconds_per_tick, warn_if_heavy)
 
 __all__ = ["add_arguments", "run", "sweep_speeds"]
 
@@ -23,7 +24,7 @@ def add_arguments(parser) -> None:
     add_model_arguments(parser)
     add_marching_arguments(parser, "simulated time per speed, s (default 60)")
     parser.add_argument("--speeds", default="30:42:0.5", help="airspeeds START:STOP:STEP (inclusive) or a,b,c, m/s")
-    parser.add_argument("--jobs", type=int, default=0, help="worker processes (default: all cores)")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes, >= 1 (default: all cores)")
     parser.add_argument("--plot", metavar="FILE.png", help="bifurcation diagram (twist peaks) and RMS against airspeed")
 
 
@@ -73,17 +74,24 @@ def run_speed(task: tuple[dict, float]) -> dict:
             "spectral_width_hz": w.spectral_width_hz, "window_s": list(w.window_s)}
 
 
-def sweep_speeds(spec: dict, speeds, jobs: int = 0) -> list[dict]:
-    """Run `run_speed` for every airspeed, over `jobs` processes (0: all cores); results in speed order."""
+def sweep_speeds(spec: dict, speeds, jobs: int = 0, on_done=None) -> list[dict]:
+    """Run `run_speed` for every airspeed, over `jobs` processes (0: all cores); results in speed order.
+    on_done(result), if given, is called as each run finishes (progress)."""
     speeds = [float(s) for s in speeds]
     jobs = jobs or os.cpu_count() or 1
     tasks = [(spec, s) for s in speeds]
+    done = on_done or (lambda result: None)
     if jobs == 1 or len(speeds) == 1:
-        return [run_speed(t) for t in tasks]
+        return [_reported(run_speed(t), done) for t in tasks]
     import multiprocessing
 
     with multiprocessing.get_context("fork").Pool(min(jobs, len(speeds))) as pool:
-        return pool.map(run_speed, tasks, chunksize=1)
+        return [_reported(r, done) for r in pool.imap(run_speed, tasks, chunksize=1)]
+
+
+def _reported(result: dict, done) -> dict:
+    done(result)
+    return result
 
 
 def plot_sweep(results: list[dict], path: str, title: str) -> None:
@@ -118,13 +126,12 @@ def run(args) -> int:
     speeds = parse_range(args.speeds)
     if np.any(speeds < 0):
         raise ValueError(f"--speeds: airspeeds must be non-negative, got {args.speeds!r}")
-    if args.jobs < 0:
-        raise ValueError(f"--jobs: must be >= 0, got {args.jobs}")
+    if args.jobs is not None and args.jobs < 1:
+        raise ValueError(f"--jobs: at least 1 worker process, got {args.jobs} (leave it out for all cores)")
     if args.aero not in AERO_MODELS:
         raise ValueError(f"--aero: unknown model {args.aero!r}")
+    check_model_options(args)
     p, q = args.modes
-    if p < 1 or q < 1:
-        raise ValueError(f"--modes: need at least 1 bending and 1 torsion mode, got {p} {q}")
     from wing_sim.wing import load_wing
 
     load_wing(args.wing)  # fail here, with the key named, rather than in a worker
@@ -134,8 +141,15 @@ def run(args) -> int:
             "nonlinear_inertia": not args.no_nonlinear_inertia, "duration_s": args.duration, "dt_s": args.dt,
             "sample_dt_s": args.sample_dt, "kick": args.kick, "window": args.window, "substeps": args.substeps,
             "max_twist_deg": args.max_twist_deg, "max_deflection": args.max_deflection}
+    if many_modes(args):
+        from wing_sim.cli.common import model_from_args
+
+        tick_s = seconds_per_tick(model_from_args(args), args, float(speeds.max()))
+        runs = math.ceil(len(speeds) / (args.jobs or os.cpu_count() or 1))
+        warn_if_heavy(args, runs * tick_s * args.duration / args.dt, f"{len(speeds)} runs of {args.duration:g} s")
     start = time.perf_counter()
-    results = sweep_speeds(spec, speeds, args.jobs)
+    with progress(args, total=len(speeds), desc="sweep", unit="run") as bar:
+        results = sweep_speeds(spec, speeds, args.jobs or 0, on_done=lambda r: bar.update(1))
     elapsed = time.perf_counter() - start
     if args.plot:
         plot_sweep(results, args.plot, f"{args.wing} {args.aero} P={p} Q={q}, {args.duration:g} s runs")

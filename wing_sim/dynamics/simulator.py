@@ -406,16 +406,18 @@ class TimeHistory:
     info: dict = field(default_factory=dict)
 
     def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates."""
+        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates, each name
+        ending in its unit as in `wing-sim bag csv` (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
         cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
                 "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
                 "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
         for f in range(self.flap_rad.shape[1]):
             cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
+        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
         for k, name in enumerate(self.mode_names):
-            cols[name] = self.eta[:, k]
+            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
         for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate"] = self.eta_d[:, k]
+            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
         return cols
 
     def save(self, path: str) -> None:
