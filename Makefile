@@ -13,7 +13,7 @@ DEPS    := setup.py setup.cfg package.xml requirements-ros.txt
 DOMAIN  := $(or $(TEST_ROS_DOMAIN_ID),$(shell echo $$(( $$$$ % 101 + 1 ))))
 ROS_ENV := ROS_DOMAIN_ID=$(DOMAIN) ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 
-.PHONY: all venv test run bench
+.PHONY: all venv lint test run bench
 all: test
 
 venv: $(STAMP)
@@ -21,10 +21,13 @@ venv: $(STAMP)
 $(STAMP): $(DEPS)
 	@if [ ! -x $(PY) ]; then echo "creating $(VENV)"; $(PYTHON3) -m venv $(VENV); fi
 	$(PY) -m pip install --quiet -r requirements-ros.txt
-	$(PY) -m pip install --quiet -e . pytest
+	$(PY) -m pip install --quiet -e '.[test]'
 	@touch $@
 
-test: $(STAMP)
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+test: $(STAMP) lint
 	CI=1 $(ROS_ENV) $(PY) -m pytest test -q
 
 run: $(STAMP)

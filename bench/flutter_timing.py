@@ -20,8 +20,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.analysis.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.wing import load_wing
 
     cli = []

@@ -46,9 +46,9 @@ BENCH = Path(__file__).resolve().parent
 ROOT = BENCH.parent
 sys.path[:0] = [str(ROOT), str(BENCH)]
 
-from machine import machine_info            # noqa: E402
-from node_timing import child_env           # noqa: E402
-from rerun_overhead import _child_cpu_s     # noqa: E402
+from machine import machine_info  # noqa: E402
+from node_timing import child_env  # noqa: E402
+from rerun_overhead import _child_cpu_s  # noqa: E402
 
 MB = 1e6
 STATUS_FIELDS = ("VmRSS", "VmHWM", "RssAnon", "RssFile", "Threads")

@@ -128,8 +128,8 @@ def startup_costs() -> dict:
 
 
 def flutter_cost(repeats: int = 5) -> dict:
-    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.analysis.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), 5, 5)

@@ -31,6 +31,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT), str(ROOT / "bench")]
 from machine import stats_ms  # noqa: E402
+
 os.environ.setdefault("CI", "1")   # no rerun analytics
 
 

@@ -43,7 +43,7 @@ ROOT = BENCH.parent
 sys.path[:0] = [str(ROOT), str(BENCH)]
 os.environ.setdefault("CI", "1")   # no rerun analytics
 
-from machine import machine_info   # noqa: E402
+from machine import machine_info  # noqa: E402
 
 MB = 1e6
 MODES = ("footer-in-stream", "footer-at-close")

@@ -17,8 +17,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from wing_sim.structure.nonlinear import NonlinearBeam, total_energy
 from wing_sim.structure.galerkin import build_structure, natural_frequencies_rad_s
+from wing_sim.structure.nonlinear import NonlinearBeam, total_energy
 from wing_sim.wing import load_wing
 
 

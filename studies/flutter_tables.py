@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.cli.flutter import plot_vg
 from wing_sim.analysis.flutter import flutter_analysis
-from wing_sim.structure.galerkin import build_structure
 from wing_sim.analysis.theodorsen_flutter import flutter_speed as exact_flutter
+from wing_sim.cli.flutter import plot_vg
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"

@@ -39,10 +39,10 @@ from scipy.linalg import eig
 from scipy.optimize import brentq
 
 from wing_sim.aero.theodorsen import jones_wagner_c, theodorsen_c
-from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.structure.modal_basis import ModalBasis
-from wing_sim.structure.galerkin import Structure, build_structure
 from wing_sim.analysis.theodorsen_flutter import flutter_determinant, flutter_speed, strip_aero
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.structure.galerkin import Structure, build_structure
+from wing_sim.structure.modal_basis import ModalBasis
 from wing_sim.wing import load_wing
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))

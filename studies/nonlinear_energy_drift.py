@@ -25,10 +25,10 @@ import time
 import numpy as np
 
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.structure.beam_modes import bending_frequencies_rad_s
 from wing_sim.dynamics.integrators import RK4, AeroelasticRHS, integrate_reference
-from wing_sim.wing import load_wing
+from wing_sim.structure.beam_modes import bending_frequencies_rad_s
 from wing_sim.structure.nonlinear import total_energy
+from wing_sim.wing import load_wing
 
 
 def drift(tip_deflection_m: float, tip_twist_deg: float, dt_s: float, periods: float, modes=(5, 5),

@@ -123,8 +123,8 @@ def _plt():
 
 # -- sections ---------------------------------------------------------------------------------------
 def section_linear(args):
-    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.analysis.flutter import flutter_analysis
+    from wing_sim.dynamics.aeroelastic import build_model
     from wing_sim.wing import load_wing
 
     print("\n### Linear flutter (lead's flutter_analysis), HALE, Wagner\n")

@@ -25,8 +25,8 @@ from scipy.optimize import fsolve
 from wing_sim.aero.peters2d import MAX_STATES, inflow_matrices, lift_deficiency
 from wing_sim.aero.strip import noncirculatory_loads, quasi_steady_loads, strip_geometry
 from wing_sim.aero.theodorsen import theodorsen_c
-from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.analysis.flutter import critical_damping, flutter_analysis
+from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import WingFileError, load_wing, wing_from_dict
 
@@ -184,7 +184,7 @@ def study_hale(out: Path, plt, quick: bool):
     hale = load_wing("hale")
     speeds = np.arange(1.0, 61.0, 1.0)
     wag = {PQ: flutter(build_model(hale, PQ, PQ, aero_model="wagner"), speeds) for PQ in (1, 3)}
-    print(f"\n### hale, P = Q = 1 (strip loads, the default)\n")
+    print("\n### hale, P = Q = 1 (strip loads, the default)\n")
     print(f"Wagner: {wag[1][0]:.3f} m/s at {wag[1][1]:.3f} rad/s (seed {SEED_WAGNER_HALE}); "
           f"P = Q = 3: {wag[3][0]:.3f} m/s at {wag[3][1]:.3f} rad/s.\n")
     grid = hale_grid(hale, 1, "strip", speeds)

@@ -19,8 +19,8 @@ from scipy.optimize import fsolve
 from wing_sim.aero.peters3d import fixed_wing_inflow
 from wing_sim.aero.strip import noncirculatory_loads, strip_geometry
 from wing_sim.aero.theodorsen import theodorsen_c
-from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.analysis.flutter import critical_damping, flutter_analysis
+from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing
 

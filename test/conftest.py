@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+
 def _claim_ros_domain(preferred: int) -> tuple[int, object]:
     """A ROS domain id in 1..101 that no other test run on this machine holds: an exclusive lock on
     /tmp/wing_sim_ros_domain_<id>.lock, kept for the whole session, starting from `preferred`."""

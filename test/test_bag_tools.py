@@ -44,7 +44,8 @@ def eta(i: int) -> np.ndarray:
 def publish(done_file: str) -> None:
     import rclpy
 
-    from wing_sim_msgs_py import conversions as cv, qos, topics
+    from wing_sim_msgs_py import conversions as cv
+    from wing_sim_msgs_py import qos, topics
 
     rclpy.init()
     node = rclpy.create_node(topics.NODE_NAME)

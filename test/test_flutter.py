@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.analysis.flutter import critical_damping, eigen_sweep, flutter_analysis
-from wing_sim.structure.galerkin import build_structure
 from wing_sim.analysis.theodorsen_flutter import flutter_speed as exact_flutter
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing
 
 SEED_HALE_WAGNER_MPS = 32.99  # seed Table 6 (P = Q = 1 per §3.7)

@@ -11,8 +11,16 @@ import pytest
 from scipy.linalg import expm
 
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.integrators import (RK4, RK4_IMAG_AXIS_LIMIT, RK4_REAL_AXIS_LIMIT, AeroelasticRHS, integrate_reference,
-                                  rk4_amplification, rk4_stability_radius, stable_substeps)
+from wing_sim.dynamics.integrators import (
+    RK4,
+    RK4_IMAG_AXIS_LIMIT,
+    RK4_REAL_AXIS_LIMIT,
+    AeroelasticRHS,
+    integrate_reference,
+    rk4_amplification,
+    rk4_stability_radius,
+    stable_substeps,
+)
 from wing_sim.structure.nonlinear import total_energy
 
 

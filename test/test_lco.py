@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from wing_sim.dynamics.integrators import integrate_reference
 from wing_sim.analysis.lco import analyze, final_window, poincare_peaks, poincare_section, spectrum
+from wing_sim.dynamics.integrators import integrate_reference
 
 T = np.arange(0.0, 60.0, 0.005)
 

@@ -128,7 +128,8 @@ def test_applied_inputs_round_trip():
     np.testing.assert_array_equal(a.flap_rate_rad_s, [1.0, -0.9])
     assert list(other.name) == topics.input_joint_names(2)
     # no flaps at all still gives full arrays
-    a0 = cv.applied_inputs_from_msg(cdr_round_trip(cv.applied_inputs_msg(0.0, 20.0, 0.0, [], [], []), topics.APPLIED_INPUTS.type)[0])
+    empty = cv.applied_inputs_msg(0.0, 20.0, 0.0, [], [], [])
+    a0 = cv.applied_inputs_from_msg(cdr_round_trip(empty, topics.APPLIED_INPUTS.type)[0])
     assert a0.flap_rad.size == 0 and a0.airspeed_mps == 20.0
     with pytest.raises(ValueError, match="flap_rad"):
         cv.applied_inputs_msg(0.0, 20.0, 0.0, [0.1], [], [])

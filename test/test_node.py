@@ -13,17 +13,17 @@ import time
 import numpy as np
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from wing_sim.ros.node import WingSimNode
 from wing_sim.dynamics.simulator import Simulator, simulate
+from wing_sim.ros.node import WingSimNode
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
@@ -40,7 +40,8 @@ class Probe:
         self.node = Node("probe", context=context)
         fq = lambda e: topics.fully_qualified(e, target)
         self.airspeed = self.node.create_publisher(Float64, fq(topics.AIRSPEED), qos.profile(topics.AIRSPEED))
-        self.flaps = self.node.create_publisher(Float64MultiArray, fq(topics.CONTROL_SURFACES), qos.profile(topics.CONTROL_SURFACES))
+        self.flaps = self.node.create_publisher(Float64MultiArray, fq(topics.CONTROL_SURFACES),
+                                                qos.profile(topics.CONTROL_SURFACES))
         self.kick = self.node.create_client(Trigger, fq(topics.KICK))
         self.reset = self.node.create_client(Trigger, fq(topics.RESET))
         self.pause = self.node.create_client(SetBool, fq(topics.PAUSE))
@@ -146,7 +147,8 @@ def scripted(context):
     node.publish_diagnostics()
     assert probe.wait_for(lambda: probe.count("tip") >= N_TICKS and probe.count("inputs") >= N_TICKS, 10.0), \
         (probe.count("tip"), probe.count("inputs"))
-    probe.wait_for(lambda: probe.count("diag") > 0 and cv.diagnostics_from_msg(probe.received["diag"][-1])[0].values.get("ticks") == str(N_TICKS), 5.0)
+    last_ticks = lambda: cv.diagnostics_from_msg(probe.received["diag"][-1])[0].values.get("ticks")
+    probe.wait_for(lambda: probe.count("diag") > 0 and last_ticks() == str(N_TICKS), 5.0)
     yield dict(node=node, probe=probe, futures=futures, wall_s=wall, sim_before=sim_before)
     probe.close()
     node.destroy_node()
@@ -155,7 +157,7 @@ def scripted(context):
 def test_published_tip_states_equal_the_offline_simulation(scripted):
     """Determinism: the tip states published at real_time_factor 0 equal `simulate` of the inputs
     the node reports it applied (~/applied_inputs), to 1e-9."""
-    node, probe = scripted["node"], scripted["probe"]
+    probe = scripted["probe"]
     tips = sorted((cv.tip_state_from_msg(m) for m in probe.received["tip"]), key=lambda s: s.time_s)
     inputs = sorted((cv.applied_inputs_from_msg(m) for m in probe.received["inputs"]), key=lambda s: s.time_s)
     ticks = np.array([round(s.time_s / DT) for s in tips])

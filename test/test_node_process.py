@@ -13,8 +13,8 @@ import pytest
 import rclpy
 import yaml
 from std_srvs.srv import Trigger
-
 from test_node import NODE_UNDER_TEST, Probe
+
 from wing_sim.dynamics.simulator import Simulator, simulate
 from wing_sim_msgs_py import conversions as cv
 

@@ -16,9 +16,9 @@ import pytest
 from scipy.integrate import cumulative_simpson, simpson, solve_ivp
 
 from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.structure.modal_basis import wing_basis
 from wing_sim.structure.nonlinear import NonlinearBeam, total_energy
-from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import TypicalSection, load_wing
 
 HALE = load_wing("hale")

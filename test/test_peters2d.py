@@ -10,9 +10,9 @@ from wing_sim.aero.peters2d import breakpoints_m, inflow_matrices, lift_deficien
 from wing_sim.aero.strip import noncirculatory_loads, quasi_steady_loads, strip_geometry
 from wing_sim.aero.theodorsen import flap_t_functions, jones_wagner_c, theodorsen_c
 from wing_sim.aero.wagner import wagner_model
+from wing_sim.analysis.flutter import flutter_analysis
 from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.analysis.flutter import flutter_analysis
 from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import load_wing, wing_from_dict
 
@@ -113,7 +113,8 @@ def test_flap_drives_the_inflow_through_its_downwash_rate():
     peters = frequency_response(peters2d_model(st, sec.flaps, rho, states=N).at(U), omega, eta, u)
     wagner = frequency_response(wagner_model(st, sec.flaps, rho).at(U), omega, eta, u)
     t = flap_t_functions(c_hinge)
-    w = -s * eta[0] + U * eta[1] + b * (0.5 - a) * s * eta[1] + t["T10"] / np.pi * U * beta + b * t["T11"] / (2 * np.pi) * s * beta
+    w = (-s * eta[0] + U * eta[1] + b * (0.5 - a) * s * eta[1] + t["T10"] / np.pi * U * beta
+         + b * t["T11"] / (2 * np.pi) * s * beta)
     lift = 2 * np.pi * rho * U * b * (lift_deficiency(k, N)[0] - jones_wagner_c(k)) * w
     assert np.allclose(peters - wagner, [lift, b * (0.5 + a) * lift], rtol=1e-9, atol=1e-12)
 

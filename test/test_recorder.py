@@ -34,7 +34,8 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
     """Publish n_ticks ticks of every wing publication at rate_hz; write each tick's publish time."""
     import rclpy
 
-    from wing_sim_msgs_py import conversions as cv, qos, topics
+    from wing_sim_msgs_py import conversions as cv
+    from wing_sim_msgs_py import qos, topics
 
     rclpy.init()
     node = rclpy.create_node(topics.NODE_NAME)

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from wing_sim.analysis.lco import analyze
 from wing_sim.cli.main import main
 from wing_sim.cli.simulate import parse_schedule
-from wing_sim.analysis.lco import analyze
 
 
 def run_json(capsys, *argv):

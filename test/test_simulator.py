@@ -9,9 +9,9 @@ import math
 import numpy as np
 import pytest
 
+from wing_sim.analysis.lco import poincare_peaks
 from wing_sim.dynamics.actuator import FlapActuator
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.analysis.lco import poincare_peaks
 from wing_sim.dynamics.simulator import SimState, Simulator, ValidityLimits, simulate
 from wing_sim.wing import Flap
 

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from wing_sim.structure.beam_modes import bending_frequencies_rad_s, bending_roots, torsion_frequencies_rad_s
 from wing_sim.cli.modes import frequencies
+from wing_sim.structure.beam_modes import bending_frequencies_rad_s, bending_roots, torsion_frequencies_rad_s
 from wing_sim.structure.galerkin import build_structure, natural_frequencies_rad_s
 from wing_sim.wing import load_wing, wing_from_dict
 

@@ -17,9 +17,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.analysis.flutter import flutter_analysis
-from wing_sim.structure.galerkin import build_structure
 from wing_sim.analysis.theodorsen_flutter import (
     divergence_speed,
     flutter_determinant,
@@ -31,6 +29,8 @@ from wing_sim.analysis.theodorsen_flutter import (
     strip_aero,
     theodorsen_c,
 )
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.structure.galerkin import build_structure
 from wing_sim.wing import PRESETS_DIR, TypicalSection, Wing, load_wing
 
 READINGS = ("imperial", "kgf", "mixed_kh_kgf", "mixed_kh_lbf", "si_literal")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from wing_sim.aero.lifting_line import rectangular_wing
-from wing_sim.cli.main import main
 from wing_sim.analysis.unsteady_lift import MOTIONS, unsteady_lift
+from wing_sim.cli.main import main
 
 # Theodorsen's C(k) = F + iG at k = 0.5, tabulated (NACA Report 496; Bisplinghoff, Ashley & Halfman Table 5-1)
 F_05, G_05 = 0.5979, -0.1507

@@ -5,7 +5,7 @@ import pytest
 from wing_sim.aero.theodorsen import flap_t_functions, jones_wagner_c, theodorsen_c
 from wing_sim.aero.wagner import wagner_model
 from wing_sim.structure.galerkin import build_structure
-from wing_sim.wing import Flap, load_wing, wing_from_dict
+from wing_sim.wing import load_wing, wing_from_dict
 
 B, A_EA, RHO, C_HINGE = 0.9, -0.3, 1.2, 0.5
 

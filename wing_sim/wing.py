@@ -162,7 +162,8 @@ def _check_value(where: str, key: str, value, check: str) -> float:
     if check == "nonneg" and v < 0:
         raise WingFileError(f"{where}{key}: must be non-negative, got {value!r}")
     if check == "a" and not -1.0 < v < 1.0:
-        raise WingFileError(f"{where}{key}: a chordwise position in semichords from mid-chord, must lie in (-1, 1), got {value!r}")
+        raise WingFileError(f"{where}{key}: a chordwise position in semichords from mid-chord, "
+                            f"must lie in (-1, 1), got {value!r}")
     if check == "ratio" and not 0.0 <= v < 1.0:
         raise WingFileError(f"{where}{key}: a damping ratio, must lie in [0, 1), got {value!r}")
     return v

@@ -37,10 +37,10 @@ class AeroSystem:
     B2: np.ndarray  # (n_a, n)
     Bu: np.ndarray  # (n_a, 3F)
 
-    def __add__(self, other: "AeroSystem") -> "AeroSystem":
+    def __add__(self, other: AeroSystem) -> AeroSystem:
         return AeroSystem(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
 
-    def scaled(self, factor: float) -> "AeroSystem":
+    def scaled(self, factor: float) -> AeroSystem:
         return AeroSystem(*(getattr(self, f.name) * factor for f in fields(self)))
 
     @property

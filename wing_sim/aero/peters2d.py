@@ -33,12 +33,12 @@ from functools import lru_cache
 import numpy as np
 from scipy.linalg import block_diag
 
-from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.structure.modal_basis import ModalBasis
-from wing_sim.structure.galerkin import Structure
-from wing_sim.wing import Flap, Wing
 from wing_sim.aero.base import AeroModel, check_count
 from wing_sim.aero.strip import strip_geometry, strip_systems
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
+from wing_sim.structure.galerkin import Structure
+from wing_sim.structure.modal_basis import ModalBasis
+from wing_sim.wing import Flap, Wing
 
 __all__ = ["inflow_matrices", "lift_deficiency", "element_edges_m", "breakpoints_m", "peters2d_model",
            "DEFAULT_STATES", "DEFAULT_ELEMENTS", "MAX_STATES"]

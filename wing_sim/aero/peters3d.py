@@ -27,7 +27,8 @@ and Peters-He's closed-form gains for wake skew chi, X = tan(chi/2):
 The pressure coefficients (seed Eq. 25) of blades q at azimuths psi_q carrying a lift per unit span
 l_q(x) (made dimensionless on rho V^2 R) are
 
-    tau_n^{0c} = 1/(2 pi) sum_q int_0^1 l_q phi_n^0 dx,   tau_n^{mc}, tau_n^{ms} = 1/pi sum_q int_0^1 l_q phi_n^m {cos, sin}(m psi_q) dx.
+    tau_n^{0c} = 1/(2 pi) sum_q int_0^1 l_q phi_n^0 dx,
+    tau_n^{mc}, tau_n^{ms} = 1/pi sum_q int_0^1 l_q phi_n^m {cos, sin}(m psi_q) dx.
 
 `state_count` enumerates the states of the seed's Table 1 (M = 8, N = 9: 25 cosine + 20 sine = 45).
 
@@ -64,10 +65,10 @@ import numpy as np
 from scipy.linalg import block_diag
 from scipy.special import eval_jacobi, gammaln, j0
 
-from wing_sim.structure.galerkin import Structure
-from wing_sim.wing import Flap
 from wing_sim.aero.base import AeroModel, check_count
 from wing_sim.aero.strip import strip_geometry, strip_systems
+from wing_sim.structure.galerkin import Structure
+from wing_sim.wing import Flap
 
 __all__ = [
     "DEFAULT_HARMONICS", "DEFAULT_RADIAL", "MAX_HARMONICS",

@@ -21,10 +21,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from wing_sim.structure.modal_basis import ModalBasis
-from wing_sim.wing import Flap
 from wing_sim.aero.base import AeroSystem, zero_system
 from wing_sim.aero.theodorsen import flap_t_functions
+from wing_sim.structure.modal_basis import ModalBasis
+from wing_sim.wing import Flap
 
 __all__ = ["StripGeometry", "strip_geometry", "noncirculatory_loads", "quasi_steady_loads", "strip_systems"]
 

@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import block_diag
 
-from wing_sim.structure.galerkin import Structure
-from wing_sim.wing import Flap
 from wing_sim.aero.base import AeroModel
 from wing_sim.aero.strip import strip_geometry, strip_systems
 from wing_sim.aero.theodorsen import WAGNER_JONES
+from wing_sim.structure.galerkin import Structure
+from wing_sim.wing import Flap
 
 __all__ = ["wagner_model"]
 

@@ -34,8 +34,8 @@ state-space model exactly). Units SI: U m/s, omega rad/s, rho kg/m^3, b m, k dim
 """
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.linalg import eig, eigh
@@ -174,7 +174,8 @@ def _pk_root(structure: Structure, aero: StripAero, u: float, guess: complex, ck
 @dataclass(frozen=True)
 class PkResult:
     """p-k sweep: roots[i, j] (rad/s, complex) of mode j at speeds_mps[i], modes ordered by their
-    still-air (in-vacuo plus apparent mass) frequency. frequency_rad_s = Im p, damping_ratio = -Re p / |p|, reduced_frequency = Im p b / U."""
+    still-air (in-vacuo plus apparent mass) frequency. frequency_rad_s = Im p, damping_ratio = -Re p / |p|,
+    reduced_frequency = Im p b / U."""
 
     speeds_mps: np.ndarray
     roots: np.ndarray
@@ -451,7 +452,8 @@ def _report() -> None:  # pragma: no cover - prints the tables of docs/typical_s
         fj = flutter_speed(st, rho, (0.5, 300.0), 300, ck=jones_wagner_c)
         ud = divergence_speed(st, rho)
         print(f"{sec.spring_reading:15s} {w[0]:6.3f} {w[1]:6.3f}   {fe.speed_mps:9.4f} {fe.frequency_rad_s:9.4f}"
-              f" | {fj.speed_mps:9.4f} {fj.frequency_rad_s:9.4f} | {ud:7.3f} | {fe.speed_mps / SEED_SECTION_FLUTTER_MPS - 1:+.1%}")
+              f" | {fj.speed_mps:9.4f} {fj.frequency_rad_s:9.4f} | {ud:7.3f}"
+              f" | {fe.speed_mps / SEED_SECTION_FLUTTER_MPS - 1:+.1%}")
     hale = load_wing("hale")
     print("hale P=Q   U_f exact  w_f exact | U_f Jones  w_f Jones")
     for n in range(1, 6):

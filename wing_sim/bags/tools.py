@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import csv
 import struct
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
-from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -341,8 +341,8 @@ def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25) ->
     "final_time_s", "topic", "samples", "resampled", "missing_samples", "valid" (last diagnostics),
     and "spectrum": {"frequency_hz", "tip_deflection_m", "tip_twist_rad"} of the window (arrays).
     """
-    from wing_sim.cli.simulate import lco_summary
     from wing_sim.analysis.lco import final_window, spectrum
+    from wing_sim.cli.simulate import lco_summary
 
     hist = tip_history(bag, topic, uniform=True)
     if hist.time_s.size < 16:
@@ -380,9 +380,8 @@ def to_rrd(bag, output, wing=None, exaggeration: float = 1.0, wing_rate_hz: floa
     `sim_time` = header stamps). The 3D wing comes from ~/modal_state and the wing geometry
     (`wing`: preset name, YAML path or Wing; default: the node's `wing` parameter if the recorder
     stored it), else from the ~/wing_shape markers (elastic axis, untwisted planform)."""
-    from wing_sim_msgs_py import conversions as cv
-
     from wing_sim.viz.rerun_stream import WingStream
+    from wing_sim_msgs_py import conversions as cv
 
     summary = summarize(bag)
     by_endpoint = {}

@@ -112,8 +112,8 @@ def plot_sweep(results: list[dict], path: str, title: str) -> None:
 
 
 def run(args) -> int:
-    from wing_sim.dynamics.aeroelastic import AERO_MODELS
     from wing_sim.cli.common import aero_options
+    from wing_sim.dynamics.aeroelastic import AERO_MODELS
 
     speeds = parse_range(args.speeds)
     if np.any(speeds < 0):

@@ -23,8 +23,8 @@ Reference: scipy `solve_ivp` (DOP853 by default, or Radau) at rtol 1e-10 with de
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp

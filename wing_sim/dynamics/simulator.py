@@ -26,15 +26,15 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from wing_sim.dynamics.actuator import FlapActuator
-from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.dynamics.integrators import AeroelasticRHS, StepStability, stable_substeps
+from wing_sim.dynamics.kernel import FastRHS
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
 __all__ = ["Simulator", "SimState", "ValidityLimits", "TimeHistory", "simulate"]
 
@@ -121,7 +121,7 @@ class Simulator:
     @classmethod
     def from_params(cls, wing="hale", aero_model: str = "wagner", bending_modes: int = 5, torsion_modes: int = 5,
                     nonlinear_stiffness: bool = True, nonlinear_inertia: bool = True,
-                    structural_damping: float | None = None, dt_s: float = 0.001, **options) -> "Simulator":
+                    structural_damping: float | None = None, dt_s: float = 0.001, **options) -> Simulator:
         """Build the model from a wing preset/path (or a `Wing`) and wrap it.
 
         structural_damping: modal damping ratio (None: the wing file's). options: `limits`,

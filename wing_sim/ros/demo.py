@@ -191,7 +191,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
             if t - last_print >= 10.0 and np.isfinite(latest["airspeed"]):
                 last_print = t
                 with lock:
-                    print(f"demo: t = {t:5.1f} s  airspeed {latest['airspeed']:.2f} m/s  tip twist {np.degrees(latest['twist']):+6.2f} deg"
+                    print(f"demo: t = {t:5.1f} s  airspeed {latest['airspeed']:.2f} m/s"
+                          f"  tip twist {np.degrees(latest['twist']):+6.2f} deg"
                           f"  tip deflection {latest['deflection']:+.3f} m", flush=True)
         wall = time.monotonic() - wall0
         future = pause.call_async(SetBool.Request(data=True))
@@ -245,7 +246,8 @@ def summarize(data: np.ndarray, schedule: AirspeedSchedule, kicks, every_s: floa
                         "twist_amplitude_after_kick_rad": early, "twist_amplitude_before_next_kick_rad": late}
     window = t >= duration_s - 8.0
     if np.count_nonzero(window) > 100:
-        out["lco"] = {"window_s": [round(duration_s - 8.0, 3), round(float(t[-1]), 3)], "airspeed_mps": float(np.median(u[window])),
+        out["lco"] = {"window_s": [round(duration_s - 8.0, 3), round(float(t[-1]), 3)],
+                      "airspeed_mps": float(np.median(u[window])),
                       "tip_twist_amplitude_deg": float(np.degrees(0.5 * np.ptp(twist[window]))),
                       "tip_deflection_amplitude_m": float(0.5 * np.ptp(deflection[window]))}
     offline = simulate(sim.model, 12.0, schedule.u1, kick_tip_velocity_mps=0.5, sample_dt_s=0.001)
@@ -272,8 +274,10 @@ def print_summary(result: dict) -> None:
     lco, ref = result.get("lco"), result["offline_lco"]
     if lco:
         print(f"LCO at {lco['airspeed_mps']:.2f} m/s over t = {lco['window_s'][0]:.0f}..{lco['window_s'][1]:.0f} s: "
-              f"tip twist amplitude {lco['tip_twist_amplitude_deg']:.2f} deg, tip deflection {lco['tip_deflection_amplitude_m']:.3f} m")
-    print(f"offline library run (wing_sim.dynamics.simulator.simulate) at {ref['airspeed_mps']:.1f} m/s: tip twist {ref['tip_twist_amplitude_deg']:.2f} deg, "
+              f"tip twist amplitude {lco['tip_twist_amplitude_deg']:.2f} deg, "
+              f"tip deflection {lco['tip_deflection_amplitude_m']:.3f} m")
+    print(f"offline library run (wing_sim.dynamics.simulator.simulate) at {ref['airspeed_mps']:.1f} m/s: "
+          f"tip twist {ref['tip_twist_amplitude_deg']:.2f} deg, "
           f"tip deflection {ref['tip_deflection_amplitude_m']:.3f} m")
     bag = result.get("bag_lco", {}).get("lco")
     if bag:

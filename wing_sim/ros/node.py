@@ -24,21 +24,25 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from wing_sim_msgs_py import conversions as cv
-from wing_sim_msgs_py import qos, topics
-
 from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
-from wing_sim.realtime.parameters import (AERO_MODELS, PARAMETER_TABLE, REBUILD_PARAMETERS, build_simulator,
-                                          linear_stability_speeds, validate_parameters)
+from wing_sim.realtime.parameters import (
+    AERO_MODELS,
+    PARAMETER_TABLE,
+    REBUILD_PARAMETERS,
+    build_simulator,
+    linear_stability_speeds,
+    validate_parameters,
+)
+from wing_sim_msgs_py import conversions as cv
+from wing_sim_msgs_py import qos, topics
 
 __all__ = ["WingSimNode", "run_node", "main"]
 

@@ -27,10 +27,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
-from typing import Sequence
 
 from wing_sim_msgs_py import topics
 
@@ -212,8 +212,7 @@ class BagWriter:
 
 def _offered_qos(node, topic: str) -> list:
     """QoS profiles the publishers of `topic` offer, as rosbags Qos (what ros2 bag stores)."""
-    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness, QosReliability,
-                                    QosTime)
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     def qtime(duration) -> QosTime:
         sec, nsec = divmod(int(duration.nanoseconds), 1_000_000_000)

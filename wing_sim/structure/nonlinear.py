@@ -142,7 +142,7 @@ class NonlinearBeam:
         return 0.5 * float(qq @ (0.5 * self.bending_stiffness) @ qq + pp @ self.mixed_stiffness @ qq)
 
 
-def total_energy(structure, beam: "NonlinearBeam | None", eta, eta_d) -> float:
+def total_energy(structure, beam: NonlinearBeam | None, eta, eta_d) -> float:
     """Mechanical energy of the beam, J: 1/2 eta_d^T M0 eta_d + 1/2 eta^T K0 eta (the linear
     `Structure`) plus the nonlinear kinetic and strain parts of `beam` (None: linear only)."""
     eta, eta_d = np.asarray(eta, dtype=float), np.asarray(eta_d, dtype=float)

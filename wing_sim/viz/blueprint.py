@@ -5,17 +5,24 @@
   series on the right (the plots follow the time cursor over the last `window_s` seconds).
 - `flutter_blueprint()`: a flutter sweep on the `airspeed` timeline: damping ratio (V-g) above
   frequency (V-omega).
+
+rerun is imported inside the functions: the module itself imports without it (the library's rule).
 """
 from __future__ import annotations
 
-import rerun.blueprint as rrb
+from typing import TYPE_CHECKING
 
 from wing_sim.viz import rerun_stream as paths
+
+if TYPE_CHECKING:
+    import rerun.blueprint as rrb
 
 __all__ = ["wing_blueprint", "flutter_blueprint"]
 
 
 def _series(name: str, origin: str, window: rrb.VisibleTimeRange | None) -> rrb.TimeSeriesView:
+    import rerun.blueprint as rrb
+
     return rrb.TimeSeriesView(name=name, origin=origin, time_ranges=window)
 
 
@@ -27,6 +34,8 @@ def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi
     semi_span_m: the 3D camera looks inboard from ahead of and beyond the tip, a little above the
     wing: the tip twist shows against the undeformed outline even at true scale.
     """
+    import rerun.blueprint as rrb
+
     span = float(semi_span_m)
     if window_s is not None and not window_s > 0:
         raise ValueError(f"window_s must be > 0 s or None, got {window_s}")
@@ -68,6 +77,8 @@ def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi
 
 def flutter_blueprint() -> rrb.Blueprint:
     """Layout of a flutter sweep: damping ratio and frequency of each branch against `airspeed`."""
+    import rerun.blueprint as rrb
+
     return rrb.Blueprint(
         rrb.Vertical(
             rrb.TimeSeriesView(name="Damping ratio (-) vs airspeed (V-g)", origin=paths.FLUTTER_DAMPING),

@@ -35,9 +35,9 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
 from urllib.parse import quote
 
 import numpy as np
@@ -102,7 +102,7 @@ class Sink:
     web_port: int | None = None
     grpc_port: int | None = None
 
-    def numbered(self, segment: int) -> "Sink":
+    def numbered(self, segment: int) -> Sink:
         """This sink for the segment-th recording of a run: save:dir/name.rrd -> save:dir/name.N.rrd
         (segment 0 is the path itself; other kinds are returned unchanged)."""
         if self.kind != "save" or segment == 0:
@@ -293,7 +293,7 @@ class WingGeometry:
 
     @classmethod
     def cantilever(cls, semi_span_m: float, semi_chord_m: float, elastic_axis_a: float,
-                   n_bending: int, n_torsion: int, n_stations: int = 41) -> "WingGeometry":
+                   n_bending: int, n_torsion: int, n_stations: int = 41) -> WingGeometry:
         """Uniform clamped-free wing with the model's beam mode shapes (wing_sim.structure.beam_modes)."""
         from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
@@ -304,7 +304,7 @@ class WingGeometry:
                    bending_shapes(s, semi_span_m, n_bending), torsion_shapes(s, semi_span_m, n_torsion))
 
     @classmethod
-    def from_model(cls, wing, n_bending: int = 1, n_torsion: int = 1, n_stations: int = 41) -> "WingGeometry":
+    def from_model(cls, wing, n_bending: int = 1, n_torsion: int = 1, n_stations: int = 41) -> WingGeometry:
         """From a wing_sim.wing.Wing (cantilever) or TypicalSection (a rigid unit-width section
         with eta = [h, theta])."""
         if hasattr(wing, "semi_span_m"):
@@ -404,8 +404,10 @@ class _Frames:
 
         n = len(self.times)
         index = [rr.TimeColumn(timeline, duration=np.asarray(self.times))]
-        surface = [*rr.Mesh3D.columns(vertex_positions=np.concatenate(self.vertices)).partition([len(v) for v in self.vertices]),
-                   *rr.Mesh3D.columns(triangle_indices=np.concatenate(self.triangles)).partition([len(f) for f in self.triangles]),
+        vertices = rr.Mesh3D.columns(vertex_positions=np.concatenate(self.vertices))
+        triangles = rr.Mesh3D.columns(triangle_indices=np.concatenate(self.triangles))
+        surface = [*vertices.partition([len(v) for v in self.vertices]),
+                   *triangles.partition([len(f) for f in self.triangles]),
                    *rr.Mesh3D.columns(albedo_factor=np.tile(SURFACE_ALBEDO, (n, 1)).astype(np.uint8))]
         axis = [*rr.LineStrips3D.columns(strips=self.axes).partition(np.ones(n, dtype=int)),
                 *rr.LineStrips3D.columns(radii=np.asarray(self.radii, dtype=np.float32),
@@ -510,14 +512,15 @@ class WingStream:
         """The rerun.RecordingStream (None when the sink is off)."""
         return self._rec
 
-    def __enter__(self) -> "WingStream":
+    def __enter__(self) -> WingStream:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     # -- per tick
-    def log_state(self, t_s: float, tip_deflection_m: float, tip_twist_rad: float, eta=None, *, airspeed_mps: float | None = None, flap_rad=None, root_shear_n: float | None = None,
+    def log_state(self, t_s: float, tip_deflection_m: float, tip_twist_rad: float, eta=None, *,
+                  airspeed_mps: float | None = None, flap_rad=None, root_shear_n: float | None = None,
                   root_bending_moment_nm: float | None = None, root_torsion_nm: float | None = None) -> None:
         """One tick at simulated time t_s (s): tip deflection (m) and twist (rad); modal amplitudes
         eta = [q (m), p (rad)]; inputs (m/s, rad); root loads (N, N m). Draws the 3D wing when
