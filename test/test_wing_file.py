@@ -59,3 +59,59 @@ def test_numeric_string_without_exponent_sign_is_a_number():
     data = hale_dict()
     data["gj_n_m2"] = "1.0e4"  # what YAML 1.1 makes of 1.0e4
     assert wing_from_dict(data).gj_n_m2 == 1e4
+
+
+# issue 12: hostile and absurd wing files, each refused in one line naming the key
+@pytest.mark.parametrize("mutate, start", [
+    (lambda d: d.update(cg_aft_of_ea_semichords=1e6), "cg_aft_of_ea_semichords: 1e+06 puts the centre of gravity"),
+    (lambda d: d.update(semi_span_m=1e300), "semi_span_m: 1e+300 is outside the accepted range [0.1, 200]"),
+    (lambda d: d.update(semi_span_m=1e6), "semi_span_m: 1e+06 is outside the accepted range"),
+    (lambda d: d.update(semi_span_m=1.5), "semi_span_m: 1.5 m is less than 2 chords"),
+    (lambda d: d.update(gj_n_m2=1e12), "gj_n_m2: 1e+12 is outside the accepted range"),
+    (lambda d: d.update(gj_n_m2=1e9), "gj_n_m2: first torsion frequency"),
+    (lambda d: d.update(ei_flap_n_m2=1e9), "ei_flap_n_m2: first bending frequency"),
+    (lambda d: d.update(semi_span_m=10 ** 400), "semi_span_m: must be finite"),
+    (lambda d: d.update(air_density_kg_m3=1000.0), "air_density_kg_m3: 1000 is outside the accepted range [1e-05, 5]"),
+    (lambda d: d.update(cg_aft_of_ea_semichords=0.9, torsional_inertia_kg_m=0.1),
+     "torsional_inertia_kg_m: 0.1 must exceed mass_per_length_kg_m x (cg offset)^2"),
+    (lambda d: d.update(flaps=[dict(d["flaps"][0]) for _ in range(500)]), "flaps: 500 flaps, at most 8"),
+    (lambda d: d.update(flaps=[dict(d["flaps"][0]), dict(d["flaps"][0])]), "flaps[1].span_start_m: 12.0 m overlaps flaps[0]"),
+    (lambda d: d["flaps"][0].update(bandwidth_rad_s=1e6), "flaps[0].bandwidth_rad_s: 1e+06 is outside"),
+    (lambda d: d.update({5: 3.0}), "5: keys must be names"),
+    (lambda d: d["flaps"][0].update({(1, 2): 3.0}), "flaps[0].(1, 2): keys must be names"),
+])
+def test_absurd_wing_is_refused_naming_the_key(mutate, start):
+    data = hale_dict()
+    mutate(data)
+    with pytest.raises(WingFileError) as err:
+        wing_from_dict(data)
+    assert str(err.value).startswith(start) and "\n" not in str(err.value)
+
+
+def test_hostile_files_are_refused_fast(tmp_path):
+    """Alias bomb (9^9 strings), 50 MB list, integer key, 400-digit integer: one line each, at once."""
+    import time
+
+    base = preset_path("hale").read_text()
+    bomb = "".join(f"l{i}: &l{i} [{','.join([f'*l{i - 1}'] * 9) if i else ','.join(['lol'] * 9)}]\n"
+                   for i in range(9))
+    cases = {
+        "bomb.yaml": (bomb + base.replace("semi_span_m: 16.0", "semi_span_m: *l8"), "l0 (line 1): YAML anchors"),
+        "big.yaml": (base + "description: [" + ",".join(["1"] * 25_000_000) + "]\n", "larger than 65536 bytes"),
+        "intkey.yaml": (base + "5: 3\n", "5 (line 18): keys must be names"),
+        "hugeint.yaml": (base.replace("semi_span_m: 16.0", "semi_span_m: 1" + "0" * 400),
+                         "semi_span_m (line 4): integer with more than 30 digits"),
+    }
+    for name, (text, part) in cases.items():
+        path = tmp_path / name
+        path.write_text(text)
+        t0 = time.perf_counter()
+        with pytest.raises(WingFileError) as err:
+            load_wing(path)
+        assert time.perf_counter() - t0 < 2.0
+        assert str(err.value).startswith(f"wing: {path}") and part in str(err.value), str(err.value)
+
+
+def test_every_preset_is_inside_the_ranges():
+    for path in preset_path("hale").parent.glob("*.yaml"):
+        load_wing(path)
