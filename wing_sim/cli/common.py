@@ -8,8 +8,8 @@ import sys
 import numpy as np
 
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
-           "print_json", "parse_range", "check_writable", "progress", "check_model_options", "warn_if_heavy", "many_modes", "seconds_per_tick",
-           "MAX_MODES"]
+           "print_json", "parse_range", "check_writable", "progress", "check_model_options", "warn_if_heavy",
+           "many_modes", "seconds_per_tick", "MAX_MODES"]
 
 
 def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> None:

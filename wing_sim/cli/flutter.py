@@ -12,8 +12,7 @@ import time
 
 import numpy as np
 
-from wing_sim.cli.common import (add_model_arguments, many_modes, model_from_args, parse_range, print_json, progress,
-                                 warn_if_heavy)
+from wing_sim.cli.common import add_model_arguments, many_modes, model_from_args, parse_range, print_json, progress, warn_if_heavy
 
 
 def add_arguments(parser) -> None:

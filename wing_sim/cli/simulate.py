@@ -12,8 +12,17 @@ import math
 
 import numpy as np
 
-from wing_sim.cli.common import (add_marching_arguments, add_model_arguments, check_writable, many_modes, marching_limits,
-                                 model_from_args, print_json, seconds_per_tick, warn_if_heavy)
+from wing_sim.cli.common import (
+    add_marching_arguments,
+    add_model_arguments,
+    check_writable,
+    many_modes,
+    marching_limits,
+    model_from_args,
+    print_json,
+    seconds_per_tick,
+    warn_if_heavy,
+)
 
 __all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
 

@@ -14,8 +14,18 @@ import time
 
 import numpy as np
 
-from wing_sim.cli.common import (add_marching_arguments, add_model_arguments, check_model_options, many_modes, marching_limits,
-                                 parse_range, print_json, progress, seconds_per_tick, warn_if_heavy)
+from wing_sim.cli.common import (
+    add_marching_arguments,
+    add_model_arguments,
+    check_model_options,
+    many_modes,
+    marching_limits,
+    parse_range,
+    print_json,
+    progress,
+    seconds_per_tick,
+    warn_if_heavy,
+)
 
 __all__ = ["add_arguments", "run", "sweep_speeds"]
 
