@@ -12,8 +12,15 @@ import math
 
 import numpy as np
 
-from wing_sim.cli.common import (add_model_arguments, add_study_arguments, model_spec_from_args, parse_range,
-                                 print_json, run_study_from_args, vary_axes)
+from wing_sim.cli.common import (
+    add_model_arguments,
+    add_study_arguments,
+    model_spec_from_args,
+    parse_range,
+    print_json,
+    run_study_from_args,
+    vary_axes,
+)
 
 __all__ = ["add_arguments", "run", "plot_map"]
 

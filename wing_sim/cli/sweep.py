@@ -12,11 +12,25 @@ a failed run (its reason kept, its partial outputs too).
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
-from wing_sim.cli.common import (add_marching_arguments, add_model_arguments, add_study_arguments, marching_limits,
-                                 model_spec_from_args, parse_range, print_json, run_study_from_args, vary_axes)
+from wing_sim.cli.common import (
+    add_marching_arguments,
+    add_model_arguments,
+    add_study_arguments,
+    check_writable,
+    many_modes,
+    marching_limits,
+    model_spec_from_args,
+    parse_range,
+    print_json,
+    run_study_from_args,
+    seconds_per_tick,
+    vary_axes,
+    warn_if_heavy,
+)
 
 __all__ = ["add_arguments", "run", "simulate_spec", "plot_sweep"]
 
@@ -33,10 +47,14 @@ def add_arguments(parser) -> None:
 
 def simulate_spec(args) -> dict:
     """The base run spec of the marching options (airspeed set per run)."""
+    from wing_sim.studies.specs import simulate_base
+
     marching_limits(args)
-    return {**model_spec_from_args(args), "duration_s": args.duration, "dt_s": args.dt, "sample_dt_s": args.sample_dt,
-            "substeps": args.substeps, "kick_tip_velocity_mps": args.kick, "window_fraction": args.window,
-            "max_twist_deg": args.max_twist_deg, "max_deflection_fraction": args.max_deflection}
+    model = model_spec_from_args(args)
+    return simulate_base(model.pop("wing"), **model, duration_s=args.duration, dt_s=args.dt,
+                         sample_dt_s=args.sample_dt, substeps=args.substeps, kick_tip_velocity_mps=args.kick,
+                         window_fraction=args.window, max_twist_deg=args.max_twist_deg,
+                         max_deflection_fraction=args.max_deflection)
 
 
 def plot_sweep(results: list[dict], path: str, title: str, groups: list[str] | None = None) -> None:
@@ -85,6 +103,13 @@ def run(args) -> int:
     base = simulate_spec(args)
     axes = vary_axes(args, base, VARY_OPTIONS)
     specs = expand_grid(base, axes + [("airspeed_mps", speeds.tolist())])
+    check_writable(args.plot, "--plot")
+    if many_modes(args):
+        from wing_sim.cli.common import model_from_args
+
+        tick_s = seconds_per_tick(model_from_args(args), args, float(speeds.max()))
+        runs = math.ceil(len(specs) / (args.jobs or os.cpu_count() or 1))
+        warn_if_heavy(args, runs * tick_s * args.duration / args.dt, f"{len(specs)} runs of {args.duration:g} s")
     result = run_study_from_args(args, simulate_run, specs, "sweep")
     if result is None:
         return 130

@@ -8,7 +8,8 @@ keyed by its index in `specs`; the records are collected by that key, so a task 
 re-runs after a worker died is counted once. A task that raises becomes a failed record with the
 error as its reason; the study goes on. Records come back in index order; each carries `index`,
 `status` and `reason` next to the task's outputs. Ctrl-C cancels what is left and raises
-`StudyInterrupted` with the records finished so far.
+`StudyInterrupted` with the records finished so far. `on_done(record)` is called as each run
+finishes (in completion order), e.g. to advance a progress bar.
 """
 from __future__ import annotations
 
@@ -16,9 +17,9 @@ import logging
 import os
 import signal
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Callable
 
 __all__ = ["StudyResult", "StudyInterrupted", "run_study", "execute"]
 
@@ -106,20 +107,15 @@ def _sigint_ignored():
         signal.signal(signal.SIGINT, previous)
 
 
-def _progress(total: int, enabled: bool, label: str):
-    from tqdm import tqdm
-
-    return tqdm(total=total, disable=not enabled, unit="run", desc=label, leave=False, dynamic_ncols=True)
-
-
 def run_study(task: Callable[[dict], dict], specs: list[dict], scheduler: str | None = None, workers: int = 0,
-              progress: bool = False, label: str = "study") -> StudyResult:
-    """Run `task` on every spec (see the module docstring); progress: a tqdm bar on stderr."""
+              on_done: Callable[[dict], None] | None = None, label: str = "study") -> StudyResult:
+    """Run `task` on every spec (see the module docstring); label: the prefix of the task keys."""
     start = time.perf_counter()
+    on_done = on_done or (lambda record: None)
     if scheduler == "serial":
-        return _run_serial(task, specs, progress, label, start)
+        return _run_serial(task, specs, on_done, start)
     with _client(scheduler, workers) as client:
-        return _run_dask(client, task, specs, progress, label, start, scheduler or "local")
+        return _run_dask(client, task, specs, on_done, label, start, scheduler or "local")
 
 
 def _finish(done: dict, n: int, start: float, workers: int, where: str, interrupted=False, duplicates=0, info=None):
@@ -131,19 +127,18 @@ def _finish(done: dict, n: int, start: float, workers: int, where: str, interrup
     return result
 
 
-def _run_serial(task, specs, progress, label, start) -> StudyResult:
+def _run_serial(task, specs, on_done, start) -> StudyResult:
     done = {}
-    with _progress(len(specs), progress, label) as bar:
-        try:
-            for i, spec in enumerate(specs):
-                done[i] = execute(task, i, spec)
-                bar.update()
-        except KeyboardInterrupt:
-            return _finish(done, len(specs), start, 1, "serial", interrupted=True)
+    try:
+        for i, spec in enumerate(specs):
+            done[i] = execute(task, i, spec)
+            on_done(done[i][0])
+    except KeyboardInterrupt:
+        return _finish(done, len(specs), start, 1, "serial", interrupted=True)
     return _finish(done, len(specs), start, 1, "serial")
 
 
-def _run_dask(client, task, specs, progress, label, start, where) -> StudyResult:
+def _run_dask(client, task, specs, on_done, label, start, where) -> StudyResult:
     from dask.base import tokenize
     from distributed import as_completed
 
@@ -155,21 +150,20 @@ def _run_dask(client, task, specs, progress, label, start, where) -> StudyResult
     keys = [f"{prefix}-{i}" for i in range(len(specs))]
     index_of = dict(zip(keys, range(len(specs))))
     done, duplicates, futures = {}, 0, []
-    with _progress(len(specs), progress, label) as bar:
-        try:
-            futures = client.map(execute, [task] * len(specs), range(len(specs)), specs, key=keys)
-            for future in as_completed(futures):
-                i = index_of[future.key]
-                if i in done:
-                    duplicates += 1
-                    continue
-                try:
-                    done[i] = future.result()
-                except Exception as exc:  # the task could not finish (e.g. its workers kept dying)
-                    done[i] = ({"index": i, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"}, {})
-                future.release()
-                bar.update()
-        except KeyboardInterrupt:
-            client.cancel([f for f in futures if not f.done()])
-            return _finish(done, len(specs), start, n_workers, where, interrupted=True)
+    try:
+        futures = client.map(execute, [task] * len(specs), range(len(specs)), specs, key=keys)
+        for future in as_completed(futures):
+            i = index_of[future.key]
+            if i in done:
+                duplicates += 1
+                continue
+            try:
+                done[i] = future.result()
+            except Exception as exc:  # the task could not finish (e.g. its workers kept dying)
+                done[i] = ({"index": i, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"}, {})
+            future.release()
+            on_done(done[i][0])
+    except KeyboardInterrupt:
+        client.cancel([f for f in futures if not f.done()])
+        return _finish(done, len(specs), start, n_workers, where, interrupted=True)
     return _finish(done, len(specs), start, n_workers, where, duplicates=duplicates)

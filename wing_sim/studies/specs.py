@@ -14,8 +14,28 @@ import numpy as np
 
 from wing_sim.wing import wing_keys
 
-__all__ = ["MODEL_OPTIONS", "AERO_OPTION_MODELS", "parse_vary", "parse_values", "check_vary_key", "expand_grid",
+__all__ = ["SIMULATE_DEFAULTS", "simulate_base", "MODEL_OPTIONS", "AERO_OPTION_MODELS", "parse_vary", "parse_values", "check_vary_key", "expand_grid",
            "set_input", "get_input"]
+
+# every input of a `runs.simulate_run` spec but the wing and the airspeed, with its default
+SIMULATE_DEFAULTS = {
+    "bending_modes": 5, "torsion_modes": 5, "aero_model": "wagner", "aero_options": {}, "damping_ratio": None,
+    "nonlinear_stiffness": True, "nonlinear_inertia": True, "duration_s": 60.0, "dt_s": 0.001, "sample_dt_s": 0.005,
+    "substeps": 1, "kick_tip_velocity_mps": 0.5, "window_fraction": 0.25, "max_twist_deg": 30.0,
+    "max_deflection_fraction": 0.4,
+}
+
+
+def simulate_base(wing: str | dict = "hale", **options) -> dict:
+    """Base spec of `runs.simulate_run`: the wing (preset, path or mapping) and SIMULATE_DEFAULTS + options."""
+    from wing_sim.wing import read_wing_data
+
+    unknown = sorted(set(options) - set(SIMULATE_DEFAULTS) - {"airspeed_mps"})
+    if unknown:
+        raise ValueError(f"{unknown[0]}: not an input of a simulation run (known: {', '.join(SIMULATE_DEFAULTS)})")
+    data = dict(wing) if isinstance(wing, dict) else read_wing_data(wing)
+    return {"wing": data, **SIMULATE_DEFAULTS, **options}
+
 
 # model options a --vary may name: name -> (integer-valued, lower bound, what it is)
 MODEL_OPTIONS = {
