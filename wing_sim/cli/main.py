@@ -71,9 +71,13 @@ _OPTION_NAMES = {"airspeed_mps": "--speed", "sample_dt_s": "--sample-dt", "dt_s"
 
 def as_options(message: str) -> str:
     """An error message of the library with its argument names replaced by the CLI's options: a
-    leading 'name:' always, a name with an underscore anywhere (plain words like 'states' only lead)."""
+    leading 'name:' always, a name with an underscore anywhere (plain words like 'states' only lead).
+    A message that starts with an option is worded for the command line already (--vary names wing-file
+    keys and model options as the user wrote them) and is left as it is."""
     import re
 
+    if message.startswith("--"):
+        return message
     head, sep, rest = message.partition(":")
     if sep and head.strip() in _OPTION_NAMES:
         message = _OPTION_NAMES[head.strip()] + sep + rest

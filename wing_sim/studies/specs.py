@@ -14,8 +14,8 @@ import numpy as np
 
 from wing_sim.wing import wing_keys
 
-__all__ = ["SIMULATE_DEFAULTS", "simulate_base", "MODEL_OPTIONS", "AERO_OPTION_MODELS", "parse_vary", "parse_values", "check_vary_key", "expand_grid",
-           "set_input", "get_input"]
+__all__ = ["SIMULATE_DEFAULTS", "simulate_base", "MODEL_OPTIONS", "AERO_OPTION_MODELS", "parse_vary", "parse_values",
+           "check_vary_key", "expand_grid", "set_input", "get_input"]
 
 # every input of a `runs.simulate_run` spec but the wing and the airspeed, with its default
 SIMULATE_DEFAULTS = {
