@@ -47,7 +47,7 @@ def test_every_endpoint_has_a_qos_profile_and_a_message_class():
         assert cv.message_class(e.type).__name__ == e.type.split("/")[-1]
     for e in topics.SERVICES:
         assert cv.message_class(e.type).__name__ == e.type.split("/")[-1]
-    assert qos.profile(topics.AIRSPEED).depth == 10
+    assert qos.profile(topics.AIRSPEED).depth == 1000 and qos.profile("service").depth == 1000
     with pytest.raises(ValueError, match="unknown profile"):
         qos.profile("nope")
 

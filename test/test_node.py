@@ -310,7 +310,7 @@ def test_divergence_holds_error_until_reset(context):
         wait_matched(node, probe)
         kick = probe.kick.call_async(Trigger.Request())
         node.run(until=lambda n: n.error is not None or n.ticks > 5000)
-        assert kick.done() and kick.result().success
+        assert probe.wait_for(kick.done, 5.0) and kick.result().success   # the probe thread may lag under load
         assert node.error is not None and "tip twist" in node.error
         stopped_at = node.ticks
         assert 500 < stopped_at < 1500                              # ~0.8 s of simulated time

@@ -1,6 +1,10 @@
 """QoS profile of each wing_sim topic (keys are `topics.Endpoint.qos`).
 
-- command: RELIABLE, KEEP_LAST 10, VOLATILE (INTERFACES.md: subscriptions RELIABLE depth 10).
+- command: RELIABLE, KEEP_LAST 1000, VOLATILE: 0.1 s of a 10 kHz flood, so that a node that takes
+  its commands every tick never overflows its reader history; what is lost anyway shows as a gap in
+  the publication sequence numbers and is counted (docs/ros_interface.md "Inputs").
+- service: the node's services' request queues, RELIABLE KEEP_LAST 1000 (a burst of calls from many
+  clients is queued, not overwritten; rclpy's default is 10).
 - state: RELIABLE, KEEP_LAST 1000 (1 s of history at 1 kHz: a recorder that falls behind under load
   catches up instead of losing samples; ~1 MB per topic). A RELIABLE writer also serves
   BEST_EFFORT readers (e.g. a sensor-data subscriber in PlotJuggler).
@@ -13,7 +17,7 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["PROFILES", "profile", "COMMAND", "STATE", "SHAPE", "DIAGNOSTICS", "CLOCK", "RECORDING"]
+__all__ = ["PROFILES", "profile", "COMMAND", "SERVICE", "STATE", "SHAPE", "DIAGNOSTICS", "CLOCK", "RECORDING"]
 
 
 def _reliable(depth: int) -> QoSProfile:
@@ -21,14 +25,15 @@ def _reliable(depth: int) -> QoSProfile:
                       reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
 
-COMMAND = _reliable(10)
+COMMAND = _reliable(1000)
+SERVICE = _reliable(1000)
 STATE = _reliable(1000)
 SHAPE = _reliable(50)
 DIAGNOSTICS = _reliable(10)
 CLOCK = _reliable(10)
 RECORDING = _reliable(2000)
 
-PROFILES = {"command": COMMAND, "state": STATE, "shape": SHAPE, "diagnostics": DIAGNOSTICS,
+PROFILES = {"command": COMMAND, "service": SERVICE, "state": STATE, "shape": SHAPE, "diagnostics": DIAGNOSTICS,
             "clock": CLOCK, "recording": RECORDING, "default": _reliable(10)}
 
 

@@ -1,5 +1,6 @@
 """Checks of the live commands of a running simulation (airspeed m/s, flap angles rad), the airspeed slew
-limit, and the counters of accepted / refused / saturated commands (no ROS)."""
+limit, the counters of accepted / refused / saturated / dropped commands, and the detection of
+dropped commands from gaps in the publishers' sequence numbers (no ROS)."""
 from __future__ import annotations
 
 import math
@@ -7,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["check_airspeed", "check_flaps", "slew", "InputCounters"]
+__all__ = ["check_airspeed", "check_flaps", "slew", "InputCounters", "SequenceGaps"]
 
 
 def check_airspeed(value, limits_mps) -> tuple[str | None, str]:
@@ -62,6 +63,8 @@ class InputCounters:
     flaps_saturated: int = 0
     accepted_airspeed: int = 0
     accepted_flaps: int = 0
+    dropped_airspeed: int = 0      # published but never taken (sequence gaps): lost in DDS or a full queue
+    dropped_flaps: int = 0
 
     @property
     def rejected(self) -> int:
@@ -72,5 +75,43 @@ class InputCounters:
         out.update({f"rejected_airspeed_{k}": v for k, v in self.airspeed.items()})
         out.update({f"rejected_flaps_{k}": v for k, v in self.flaps.items()})
         out.update({"saturated_flap_commands": self.flaps_saturated, "accepted_airspeed_commands": self.accepted_airspeed,
-                    "accepted_flap_commands": self.accepted_flaps})
+                    "accepted_flap_commands": self.accepted_flaps, "dropped_airspeed_commands": self.dropped_airspeed,
+                    "dropped_flap_commands": self.dropped_flaps})
         return out
+
+
+class SequenceGaps:
+    """Counts messages lost between publishers and this reader from the publishers' sequence numbers
+    (each DDS writer numbers its samples 1, 2, 3, ...; rclpy's MessageInfo gives the number but not
+    the writer). A sample whose number continues a known writer's run is matched to it; otherwise to
+    the writer with the highest number below it (the gap is counted as lost), else it starts a new
+    writer (numbers 1..n-1 before it were lost: published before the reader matched, or dropped).
+    With one publisher per topic the count is exact; with several it is exact as long as their
+    numbers do not interleave across a gap. At most `max_writers` writers are remembered."""
+
+    def __init__(self, max_writers: int = 64):
+        self._last: dict[int, int] = {}        # writer slot -> last sequence number
+        self._next_slot = 0
+        self.max_writers = int(max_writers)
+
+    def observe(self, sequence_number) -> int:
+        """Record one received sample; returns how many samples were lost just before it (0 when
+        the rmw gives no sequence number)."""
+        if not sequence_number or sequence_number < 0:
+            return 0
+        n = int(sequence_number)
+        best, best_last = None, -1
+        for slot, last in self._last.items():
+            if last + 1 == n:
+                best, best_last = slot, last
+                break
+            if best_last < last < n:
+                best, best_last = slot, last
+        if best is None:
+            if len(self._last) >= self.max_writers:
+                self._last.pop(next(iter(self._last)))
+            best, best_last = self._next_slot, 0
+            self._next_slot += 1
+        self._last.pop(best, None)
+        self._last[best] = n                   # re-inserted: dict order is least recently used first
+        return n - best_last - 1

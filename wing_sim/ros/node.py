@@ -8,15 +8,21 @@ longer than `max_lag_s` re-anchors the schedule (counted: simulated time then fa
 clock, never skips). real_time_factor 0 runs as fast as possible.
 
 Everything runs on ONE thread: the loop `WingSimNode.run` waits on the executor until the next
-tick is due (so subscriptions, services and parameter changes run between ticks, never during
-one), then runs the due ticks. Commands apply at the next tick; bad inputs are refused (or flaps
-saturated), counted and logged with a throttle; a non-finite or invalid model state holds the
-node in an ERROR diagnostic state until ~/reset.
+tick is due (so services and parameter changes run between ticks, never during one), then runs the
+due ticks. The command subscriptions are not waited on by the executor (a 10 kHz command flood
+would otherwise cost one executor round per message): the loop takes their messages itself at every
+wake-up and before every tick, catch-up ticks included, so a command waits at most one tick and
+the deep command queue never overflows while the node catches up; what is lost anyway (in DDS, or
+a queue overflow) shows as a gap in the publishers' sequence numbers and is counted. Commands apply
+at the next tick; bad inputs are refused (or flaps saturated), counted and logged with a throttle;
+a non-finite or invalid model state holds the node in an ERROR diagnostic state until ~/reset, and
+no non-finite value is ever published.
 
 Names, QoS and message layouts come from wing_sim_msgs_py only.
 """
 from __future__ import annotations
 
+import math
 import os
 import sys
 import time
@@ -26,6 +32,7 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -35,7 +42,7 @@ from std_srvs.srv import SetBool, Trigger
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
-from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
+from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
 from wing_sim.realtime.parameters import (AERO_MODELS, PARAMETER_TABLE, REBUILD_PARAMETERS, build_simulator,
                                           linear_stability_speeds, validate_parameters)
@@ -57,6 +64,44 @@ class TimingLog:
     step_cpu_s: list = field(default_factory=list)
     tick_s: list = field(default_factory=list)
     batch: list = field(default_factory=list)
+
+
+class PolledGroup(CallbackGroup):
+    """Callback group that no executor waits on or runs: the node takes the messages of these
+    subscriptions itself (`WingSimNode.take_commands`)."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+MAX_TAKE_PER_CALL = 500     # commands taken at most per take_commands call (a flood cannot starve the ticks)
+POLL_WHILE_IDLE_S = 0.01    # paused or in ERROR: commands are still taken (and counted) this often
+DUPLICATE_WATCH_S = 10.0    # an older node of the same name seen this long after start: refuse
+PACING_WARN_RATIO = 0.9     # achieved / requested real-time factor below which /diagnostics says WARN
+PACING_ERROR_RATIO = 0.5    # ... and ERROR (the node keeps stepping: the level reports, it does not halt)
+PACING_MIN_WINDOW_S = 0.5   # shorter diagnostics windows keep the previous pacing verdict
+
+
+def _finite_or_none(value):
+    """Diagnostic values: a float that is not finite (no samples yet, no flutter speed) reads 'none'."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return "none"
+    return value
+
+
+def _state_is_finite(st) -> bool:
+    """Every number a tick would publish from the SimState `st` is finite."""
+    scalars = (st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s,
+               st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm)
+    return all(math.isfinite(x) for x in scalars) and bool(
+        np.all(np.isfinite(st.eta)) and np.all(np.isfinite(st.eta_d)) and np.all(np.isfinite(st.flap_rad))
+        and np.all(np.isfinite(st.flap_rate_rad_s)))
 
 
 class WingSimNode(Node):
@@ -83,6 +128,13 @@ class WingSimNode(Node):
         self._error: str | None = None
         self._kick_pending = 0.0
         self._stop = False
+        self.refused: str | None = None               # why run() gave up at start-up (duplicate name)
+        self.duplicate: str | None = None             # another node of this name seen (its diagnostics)
+        self._fqn = self.get_fully_qualified_name()
+        self._instance = f"{os.getpid()}-{os.urandom(4).hex()}"
+        self._started_unix_s = time.time()
+        self.withheld_ticks = 0                       # ticks whose non-finite state was not published
+        self._pacing_level, self._pacing_ratio = cv.OK, 1.0
         self._reset_inputs()
         self._model_changed()
 
@@ -90,12 +142,19 @@ class WingSimNode(Node):
                      for e in topics.PUBLICATIONS if e is not topics.CLOCK}
         self._clock_pub = None
         self._set_clock_publisher(values["publish_clock"])
-        self.create_subscription(Float64, topics.AIRSPEED.name, self._on_airspeed, qos.profile(topics.AIRSPEED))
-        self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
-                                 qos.profile(topics.CONTROL_SURFACES))
-        self.create_service(Trigger, topics.RESET.name, self._on_reset)
-        self.create_service(SetBool, topics.PAUSE.name, self._on_pause)
-        self.create_service(Trigger, topics.KICK.name, self._on_kick)
+        polled = PolledGroup()
+        self._commands = [  # (subscription, handler, counter of dropped messages, sequence gaps)
+            (self.create_subscription(Float64, topics.AIRSPEED.name, self._on_airspeed, qos.profile(topics.AIRSPEED),
+                                      callback_group=polled), self._on_airspeed, "dropped_airspeed", SequenceGaps()),
+            (self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
+                                      qos.profile(topics.CONTROL_SURFACES), callback_group=polled),
+             self._on_control_surfaces, "dropped_flaps", SequenceGaps())]
+        service_qos = qos.profile("service")
+        self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
+        self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
+        self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
+        self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
+                                 self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._diag_window = (time.monotonic(), self._sim.state().time_s)
         self.get_logger().info(
@@ -172,6 +231,17 @@ class WingSimNode(Node):
             self._airspeed_target = float(np.clip(self._airspeed_target, lo, hi))
         return SetParametersResult(successful=True)
 
+    def set_parameters_atomically(self, parameter_list):
+        """rclpy's own refusal of an undeclared name reads 'undeclared parameter(s): []' (it loses the
+        names); refuse it here naming them."""
+        unknown = [p.name for p in parameter_list if not self.has_parameter(p.name)]
+        if unknown:
+            reason = (f"unknown parameter(s) {', '.join(unknown)}; wing_sim_node has: "
+                      f"{', '.join(PARAMETER_TABLE)}")
+            self.get_logger().warning(f"parameter change refused: {reason}")
+            return SetParametersResult(successful=False, reason=reason)
+        return super().set_parameters_atomically(parameter_list)
+
     def _set_clock_publisher(self, on: bool) -> None:
         if on and self._clock_pub is None:
             self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK))
@@ -211,8 +281,27 @@ class WingSimNode(Node):
         self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
         if hasattr(self, "_pacer"):
             self._pacer.anchor(time.monotonic(), self._ticks)
+            self._restart_diag_window()
 
     # ------------------------------------------------------------------ inputs
+    def take_commands(self, limit: int = MAX_TAKE_PER_CALL) -> int:
+        """Take the queued command messages (at most `limit`), check and apply them in arrival order;
+        count the messages lost before each (sequence gaps). Returns how many were taken."""
+        taken = 0
+        for sub, handler, dropped, gaps in self._commands:
+            while taken < limit:
+                with sub.handle:
+                    item = sub.handle.take_message(sub.msg_type, sub.raw)
+                if item is None:
+                    break
+                msg, info = item
+                lost = gaps.observe(info.get("publication_sequence_number"))
+                if lost:
+                    setattr(self.counters, dropped, getattr(self.counters, dropped) + lost)
+                handler(msg)
+                taken += 1
+        return taken
+
     def _refuse(self, what: str, kind: str, reason: str) -> None:
         getattr(self.counters, what)[kind] += 1
         self.get_logger().warning(f"refused {what} command ({reason}); last valid command kept "
@@ -246,6 +335,7 @@ class WingSimNode(Node):
         self._error = None
         self._reset_inputs()
         self._pacer.anchor(time.monotonic(), self._ticks)
+        self._restart_diag_window()
         response.success, response.message = True, f"reset to rest at {self._airspeed} m/s"
         self.get_logger().info(response.message)
         return response
@@ -255,6 +345,8 @@ class WingSimNode(Node):
         self._paused = bool(request.data)
         if was and not self._paused:
             self._pacer.anchor(time.monotonic(), self._ticks)   # resume without a catch-up burst
+        if was != self._paused:
+            self._restart_diag_window()
         response.success = True
         response.message = "paused" if self._paused else "running"
         return response
@@ -294,6 +386,10 @@ class WingSimNode(Node):
         self._ticks += 1
         if not st.valid:
             self._enter_error(st.reason or "model state invalid")
+        if not _state_is_finite(st):          # never publish NaN/inf: the tick is counted, not sent
+            self.withheld_ticks += 1
+            self._enter_error(st.reason or "non-finite model state")
+            return False
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
             self._publish_state(st, kick)
         if self._clock_pub is not None:
@@ -348,10 +444,16 @@ class WingSimNode(Node):
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
             "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
+            "withheld_ticks": self.withheld_ticks, "node": self._fqn, "instance": self._instance,
+            "started_unix_s": round(self._started_unix_s, 6),
         }
         values.update(self.counters.as_values())
+        values = {k: _finite_or_none(v) for k, v in values.items()}
+        pacing = self._pacing_verdict(achieved, now - wall0)
         if self._error is not None:
             level, message = cv.ERROR, f"halted: {self._error} (call ~/reset)"
+        elif pacing is not None:
+            level, message = pacing
         elif self.counters.rejected:
             level, message = cv.WARN, f"running; {self.counters.rejected} input(s) refused"
         elif self._airspeed > self._flutter_speed:
@@ -363,12 +465,34 @@ class WingSimNode(Node):
         self._lag_stats.clear()
         return level, message, values
 
+    def _pacing_verdict(self, achieved: float, window_s: float):
+        """(level, message) when the achieved real-time factor is below PACING_WARN_RATIO (WARN) or
+        PACING_ERROR_RATIO (ERROR) of the requested one, else None. Only while stepping in real time;
+        windows shorter than PACING_MIN_WINDOW_S keep the previous verdict."""
+        wanted = float(self._values["real_time_factor"])
+        if wanted == 0.0 or self._paused or self._error is not None:
+            self._pacing_level = cv.OK
+            return None
+        if window_s >= PACING_MIN_WINDOW_S and math.isfinite(achieved):
+            ratio = achieved / wanted
+            self._pacing_level = (cv.ERROR if ratio < PACING_ERROR_RATIO else
+                                  cv.WARN if ratio < PACING_WARN_RATIO else cv.OK)
+            self._pacing_ratio = ratio
+        if self._pacing_level == cv.OK:
+            return None
+        return self._pacing_level, (f"behind real time: achieved {self._pacing_ratio:.2f} of the requested "
+                                    f"real_time_factor {wanted:g} (still stepping, no tick skipped)")
+
+    def _restart_diag_window(self) -> None:
+        """Pause, resume, reset and rebuild start a new achieved-rate window (no false pacing alarm)."""
+        self._diag_window = (time.monotonic(), self._sim.state().time_s)
+
     def publish_diagnostics(self) -> None:
         level, message, values = self.diagnostic_values()
         t = self._sim.state().time_s
         self._pub[topics.DIAGNOSTICS.name].publish(cv.diagnostics_msg(t, level, message, values, node_name=self.get_name()))
         if self._rerun is not None:
-            self._rerun.log_diagnostics(t, dict(values, level=level))
+            self._rerun.log_diagnostics(t, dict(values, level=level))   # 'none' values are skipped
 
     # ------------------------------------------------------------------ rerun (optional sink)
     def _open_rerun(self, values: dict):
@@ -407,9 +531,36 @@ class WingSimNode(Node):
         """Make `run` return after the current wake-up."""
         self._stop = True
 
+    def _on_diagnostics(self, msg) -> None:
+        """/diagnostics from the graph: a status with this node's fully-qualified name from another
+        instance means a second node of the same name is running. The younger one (later
+        `started_unix_s`; ties: the larger instance id) is the duplicate (`duplicate` set); the older
+        one logs a warning and goes on."""
+        for record in cv.diagnostics_from_msg(msg):
+            other = record.values.get("instance")
+            if record.values.get("node") != self._fqn or other in (None, self._instance):
+                continue
+            try:
+                other_start = float(record.values.get("started_unix_s", "nan"))
+            except ValueError:
+                other_start = float("nan")
+            older = (other_start, other) < (self._started_unix_s, self._instance) if math.isfinite(other_start) else True
+            where = f"ROS domain {os.environ.get('ROS_DOMAIN_ID', '0')}"
+            if older and self.duplicate is None:
+                self.duplicate = (f"another node named {self._fqn} (instance {other}) is already running in {where}; "
+                                  "stop it, or start this one under another name (-r __node:=OTHER_NAME)")
+                self.get_logger().warning(self.duplicate)
+            elif not older:
+                self.get_logger().warning(f"a second node named {self._fqn} (instance {other}) appeared in {where}; "
+                                          "it is the younger one and will refuse to run", throttle_duration_sec=10.0)
+
     def run(self, until=None) -> None:
         """Serve callbacks and run due ticks until shutdown, `request_stop()`, or `until(node)` is true
-        (checked after every wake-up). Returns normally on SIGINT/SIGTERM (rclpy's handlers)."""
+        (checked after every wake-up). Returns normally on SIGINT/SIGTERM (rclpy's handlers).
+
+        If an older node of the same fully-qualified name shows itself (its /diagnostics status)
+        during the first DUPLICATE_WATCH_S of the run, this one sets `refused` and returns (run_node
+        exits 2); later it only logs the warning (`duplicate`)."""
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
         priority = self._values["realtime_priority"]
@@ -419,17 +570,26 @@ class WingSimNode(Node):
             if failure:
                 self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
         self._pacer.anchor(time.monotonic(), self._ticks)
+        self._restart_diag_window()
         next_diag = time.monotonic()
+        watch_until = next_diag + DUPLICATE_WATCH_S
         try:
             while self.context.ok() and not self._stop:
                 now = time.monotonic()
+                if self.duplicate and now < watch_until:
+                    self.refused = self.duplicate
+                    break
                 running = not self._paused and self._error is None
-                wake = next_diag if not running else min(next_diag, self._pacer.next_deadline_s(self._ticks))
+                wake = min(next_diag, now + POLL_WHILE_IDLE_S) if not running else \
+                    min(next_diag, self._pacer.next_deadline_s(self._ticks))
                 executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
                     n = self._pacer.due(now, self._ticks)
-                    for _ in range(n):
+                    for k in range(n):
+                        if k:
+                            self.take_commands()      # catching up: commands are still served every tick
                         if not self.context.ok() or not self.tick():
                             break
                         done = time.monotonic()
@@ -462,6 +622,9 @@ def run_node(args=None) -> int:
     try:
         node = WingSimNode()
         node.run()
+        if node.refused:
+            print(f"wing_sim_node: {node.refused}", file=sys.stderr)
+            return 2
         return 0
     except (ExternalShutdownException, KeyboardInterrupt):
         return 0

@@ -15,6 +15,10 @@ Data path and its bounds:
   what such a file holds (wing_sim.bags.tools.recover_bag).
 - SIGINT/SIGTERM: stop spinning, take every message already delivered to the subscriptions, write
   the queue out, close the bag (MCAP summary + footer) and write metadata.yaml, exit 0.
+- a write that fails (disk full, I/O error): the recording stops at once, the writer tries to close
+  the bag (summary, metadata.yaml) and, when that fails too, leaves the file as written (every
+  flushed chunk complete: `wing-sim bag recover` reads it); the process exits 1 with one line. An
+  output path that cannot be created (missing or unwritable parent, a file as parent): exit 2.
 
 Message timestamps (bag/log time) are the rmw reception times (system clock, ns since the epoch), as
 `ros2 bag record` stores them; with `use_sim_time` they are the node's /clock time instead.
@@ -119,22 +123,44 @@ class BagWriter:
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         for key, value in (custom_data or {}).items():
             self._writer.set_custom_data(str(key), str(value))
-        self._writer.open()
+        try:
+            self._writer.open()
+        except OSError as exc:     # missing or read-only parent, a file as parent, disk full
+            raise ValueError(f"output: cannot create the bag {self.path}: {exc.strerror or exc}") from None
+        self.closed_cleanly = False   # after close(): the summary and metadata.yaml were written
         self._connections: dict[str, object] = {}
         self._error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, name="bag-writer", daemon=True)
         self._thread.start()
 
+    @property
+    def failed(self) -> BaseException | None:
+        """The error that stopped the writer thread (None while it writes)."""
+        return self._error
+
+    def _put_control(self, item) -> None:
+        """Queue a control item, waiting for room only while the writer thread is alive to make it."""
+        while self._thread.is_alive():
+            try:
+                self._queue.put(item, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
     def add_topic(self, name: str, msgtype: str, offered_qos: Sequence = ()) -> None:
         """Declare a topic before its first put (in queue order; `offered_qos`: rosbags Qos list)."""
-        self._queue.put(("topic", name, msgtype, tuple(offered_qos)))
+        self._put_control(("topic", name, msgtype, tuple(offered_qos)))
 
     def set_custom_data(self, key: str, value: str) -> None:
         """Add a metadata.yaml custom_data entry (in queue order; any thread)."""
-        self._queue.put(("custom", str(key), str(value)))
+        self._put_control(("custom", str(key), str(value)))
 
     def put(self, name: str, t_ns: int, data: bytes) -> bool:
-        """Queue one serialized message; False (and counted as dropped) if the queue is full."""
+        """Queue one serialized message; False (and counted as dropped) if the queue is full or the
+        writer has failed."""
+        if self._error is not None:
+            self.stats.dropped += 1
+            return False
         try:
             self._queue.put_nowait(("msg", name, t_ns, data))
             return True
@@ -143,11 +169,17 @@ class BagWriter:
             return False
 
     def close(self) -> WriterStats:
-        """Write out the queue, close the bag and write metadata.yaml; re-raises a writer error."""
-        self._queue.put(self._STOP)
+        """Write out the queue, close the bag and write metadata.yaml; a writer error is raised as
+        RuntimeError (one line) after the writer has closed what it could. Never blocks on a dead writer."""
+        self._put_control(self._STOP)
         self._thread.join()
         if self._error is not None:
-            raise RuntimeError(f"writing {self.path} failed: {self._error}") from self._error
+            exc = self._error
+            detail = f"{exc.strerror} (errno {exc.errno})" if isinstance(exc, OSError) and exc.strerror else str(exc)
+            kept = ("bag closed" if self.closed_cleanly else
+                    f"bag left unclosed: `wing-sim bag recover {self.path}` restores the flushed chunks")
+            raise RuntimeError(f"writing {self.path} failed: {detail}; {self.stats.total} messages written, "
+                               f"{kept}") from exc
         return self.stats
 
     # -- writer thread
@@ -171,12 +203,17 @@ class BagWriter:
                     last_flush = time.monotonic()
             self._writer.set_custom_data("wing_sim.dropped_messages", str(self.stats.dropped))
             self._writer.close()
+            self.closed_cleanly = True
         except BaseException as exc:  # noqa: BLE001 - reported by close()
             self._error = exc
             try:
-                self._writer.abort()
+                self._writer.close()      # summary + metadata.yaml if the disk still takes them
+                self.closed_cleanly = True
             except Exception:  # noqa: BLE001
-                pass
+                try:
+                    self._writer.abort()
+                except Exception:  # noqa: BLE001
+                    pass
 
     def _handle(self, item, typestore) -> None:
         if item[0] == "custom":
@@ -281,13 +318,14 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         log(f"wing_sim_recorder: recording {len(specs)} topics to {writer.path} "
             f"({', '.join(s.name for s in specs)})")
         end = None if duration_s is None else time.monotonic() + duration_s
-        while not stop.is_set() and (end is None or time.monotonic() < end):
+        while not stop.is_set() and writer.failed is None and (end is None or time.monotonic() < end):
             executor.spin_once(timeout_sec=0.05)
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
         if counts.at_stop is None:
             counts.at_stop = counts.received
-        _drain(executor, counts)
+        if writer.failed is None:
+            _drain(executor, counts)
         for sub in list(node.subscriptions):
             node.destroy_subscription(sub)
         stats = writer.close()
@@ -437,6 +475,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as exc:
         print(f"wing_sim_recorder: error: {exc}", file=sys.stderr)
         return 2
+    except RuntimeError as exc:     # the disk filled up or failed while recording
+        print(f"wing_sim_recorder: error: {exc}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -44,7 +44,7 @@ import numpy as np
 
 __all__ = [
     "Sink", "parse_sink", "WingGeometry", "elastic_axis_points", "planform_mesh", "WingStream",
-    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd",
+    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", "check_save_path",
     "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
     "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
     "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
@@ -192,8 +192,38 @@ def _set_parent_death_signal() -> None:  # runs in the child before exec (Linux)
         pass
 
 
+def _port_in_use(port: int) -> bool:
+    """Whether a TCP port on 127.0.0.1 cannot be bound (another process listens on it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # TIME_WAIT leftovers are not "in use"
+        try:
+            probe.bind(("127.0.0.1", int(port)))
+        except OSError:
+            return True
+    return False
+
+
+def check_save_path(path) -> Path:
+    """The .rrd path of a `save` sink, refused (ValueError, one line) when its directory does not
+    exist or is not writable, or the path is a directory: a recording never creates a directory tree."""
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"rerun: save directory {str(parent)!r} does not exist (it is not created; make it first)")
+    if target.is_dir():
+        raise ValueError(f"rerun: save path {str(target)!r} is a directory; give a file name such as run.rrd")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"rerun: save directory {str(parent)!r} is not writable")
+    return target
+
+
 def _start_server(web_port: int, grpc_port: int, memory_limit: str) -> subprocess.Popen:
-    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its gRPC port accepts connections."""
+    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its ports accept connections.
+    RuntimeError (one line) when a port is already taken or the child exits."""
+    for port, what in ((web_port, "web viewer"), (grpc_port, "gRPC")):
+        if _port_in_use(port):
+            raise RuntimeError(f"rerun: serve: the {what} port {port} on 127.0.0.1 is in use by another "
+                               "process; choose free ports with serve:WEB_PORT:GRPC_PORT")
     cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
            "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -202,14 +232,17 @@ def _start_server(web_port: int, grpc_port: int, memory_limit: str) -> subproces
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             err = proc.stderr.read().decode(errors="replace").strip().splitlines()[-3:]
-            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)}")
+            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)[-300:]}")
         for port in (grpc_port, web_port):
             try:
                 socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
             except OSError:
                 break
         else:
-            return proc
+            time.sleep(0.1)          # listening: make sure it is the child that listens, not someone else
+            if proc.poll() is None:
+                return proc
+            continue
         time.sleep(0.05)
     proc.kill()
     raise RuntimeError(f"rerun: the viewer server did not listen on 127.0.0.1:{grpc_port}/{web_port} within 15 s")
@@ -484,7 +517,7 @@ class WingStream:
         batcher = rr.ChunkBatcherConfig(flush_tick=SAVE_FLUSH_S) if kind == "save" else None
         rec = rr.RecordingStream(application_id, recording_id=recording_id, batcher_config=batcher)
         if kind == "save":
-            Path(self.sink.path).parent.mkdir(parents=True, exist_ok=True)
+            check_save_path(self.sink.path)
             rec.save(self.sink.path, default_blueprint=blueprint, write_footer=False)
         elif kind == "connect":
             rec.connect_grpc(self.sink.url, default_blueprint=blueprint)
