@@ -14,7 +14,6 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
 from wing_sim.bounded_yaml import YamlLimitError, load_bounded
 
 __all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "wing_from_dict", "preset_path", "PRESETS_DIR",
@@ -200,7 +199,8 @@ def _check_value(where: str, key: str, value, check: str) -> float:
     if check == "nonneg" and v < 0:
         raise WingFileError(f"{where}{key}: must be non-negative, got {_show(value)}")
     if check == "a" and not -1.0 < v < 1.0:
-        raise WingFileError(f"{where}{key}: a chordwise position in semichords from mid-chord, must lie in (-1, 1), got {_show(value)}")
+        raise WingFileError(f"{where}{key}: a chordwise position in semichords from mid-chord, "
+                            f"must lie in (-1, 1), got {_show(value)}")
     if check == "ratio" and not 0.0 <= v < 1.0:
         raise WingFileError(f"{where}{key}: a damping ratio, must lie in [0, 1), got {_show(value)}")
     lo, hi = PHYSICAL_RANGES.get(key, (-math.inf, math.inf))
