@@ -4,23 +4,36 @@ a duplicate node name, hostile wing files set at runtime, non-finite states neve
 sinks that cannot open."""
 from __future__ import annotations
 
-import math
 import socket
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 import rclpy
-from rclpy.parameter import Parameter
+import yaml
 from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 from std_srvs.srv import SetBool, Trigger
-
 from test_node import NODE_UNDER_TEST, Probe, make_node, wait_matched
-from test_node_process import node_cmd  # noqa: F401 - fixture
+
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
+
+
+def node_command(tmp_path) -> list:
+    """Command line of the node under this run's own name with the shipped parameter file (as
+    test_node_process's fixture: rcl matches parameter files by node name)."""
+    repo = Path(__file__).resolve().parent.parent
+    params = yaml.safe_load((repo / "config" / "wing_sim.yaml").read_text())
+    path = tmp_path / "wing_sim.yaml"
+    path.write_text(yaml.safe_dump({NODE_UNDER_TEST: params["wing_sim"]}))
+    return ["-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(path), "-r", f"__node:={NODE_UNDER_TEST}"]
+
+
+@pytest.fixture
+def node_cmd(tmp_path):
+    return node_command(tmp_path)
 
 
 @pytest.fixture
@@ -171,7 +184,8 @@ def test_hostile_wing_set_at_runtime_is_refused_at_once(context, spawn_python, n
     bomb = "".join(f"l{i}: &l{i} [{','.join([f'*l{i - 1}'] * 9) if i else ','.join(['lol'] * 9)}]\n"
                    for i in range(9)) + base.replace("semi_span_m: 16.0", "semi_span_m: *l8")
     files = {"bomb.yaml": bomb, "big.yaml": base + "description: [" + ",".join(["1"] * 25_000_000) + "]\n",
-             "intkey.yaml": base + "5: 3\n", "cg.yaml": base.replace("cg_aft_of_ea_semichords: 0.0 ", "cg_aft_of_ea_semichords: 1.0e+6 ")}
+             "intkey.yaml": base + "5: 3\n",
+             "cg.yaml": base.replace("cg_aft_of_ea_semichords: 0.0 ", "cg_aft_of_ea_semichords: 1.0e+6 ")}
     for name, text in files.items():
         (tmp_path / name).write_text(text)
     node = spawn_python(node_cmd + ["-p", "real_time_factor:=1.0"])

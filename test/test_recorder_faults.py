@@ -12,9 +12,9 @@ import time
 
 import pytest
 import rclpy
-
 from test_node import NODE_UNDER_TEST, Probe
-from test_node_process import node_cmd  # noqa: F401 - fixture
+from test_node_faults import node_command
+
 from wing_sim.bags.tools import recover_bag
 
 LIMIT_BYTES = 20 * 1024 * 1024
@@ -58,9 +58,9 @@ def small_disk(tmp_path):
     yield disk, limit, "RLIMIT_FSIZE (mounting a tmpfs needs root)"
 
 
-def test_full_disk_stops_the_recorder_cleanly_and_the_node_goes_on(context, spawn_python, node_cmd, small_disk):
+def test_full_disk_stops_the_recorder_cleanly_and_the_node_goes_on(context, spawn_python, tmp_path, small_disk):
     disk, preexec, kind = small_disk
-    node = spawn_python(node_cmd + ["-p", "real_time_factor:=0.0", "-p", "shape_rate_hz:=1000.0",
+    node = spawn_python(node_command(tmp_path) + ["-p", "real_time_factor:=0.0", "-p", "shape_rate_hz:=1000.0",
                                     "-p", "shape_points:=1000"])
     probe = Probe(context)
     try:
