@@ -72,7 +72,7 @@ def step_costs(config, ticks: int, baseline_s: float, offline_s: float) -> dict:
     fast = FastRHS(model)
     x = np.zeros(model.n_states)
     x[0] = 0.05  # a small bending deflection: the LCO grows from it at 35 m/s
-    u = np.zeros(3 * model.n_flaps)
+    u = np.zeros(model.n_inputs)
     fast.step(x, U, u, 1e-3, substeps)
     kernel = _per_call(lambda: fast.step(x, U, u, 1e-3, substeps), ticks)
     sim.kick(0.5)

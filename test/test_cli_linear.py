@@ -55,7 +55,11 @@ def test_linearize_exports_the_model_and_actuator_form(tmp_path):
     # the actuator form has the same static gain from commanded to actual flap angle: DC tip response equal
     dc_plain = -data["C"] @ np.linalg.solve(data["A"], data["B"][:, :1])
     dc_act = -data["C_act"] @ np.linalg.solve(data["A_act"], data["B_act"])
-    assert np.allclose(dc_plain[:2], dc_act[:2], rtol=1e-8)
+    assert np.allclose(dc_plain[:2], dc_act[:2, :1], rtol=1e-8)
+    # the last input of both forms is the gust velocity (B_w), with the same static response
+    assert data["input_labels"][-1] == "gust_velocity_mps" and data["B_act"].shape[1] == 2
+    dc_gust = -data["C"] @ np.linalg.solve(data["A"], data["B"][:, -1:])
+    assert np.allclose(dc_gust[:2], dc_act[:2, 1:], rtol=1e-8) and dc_gust[0, 0] > 0
     # a trailing-edge-down flap lifts the tip; with the EA at mid-chord its moment is nose UP:
     # thin-airfoil C_M about mid-chord = C_M,c/4 + C_L/4 = -T4/2 > 0 (flap lift acts near the quarter chord)
     assert dc_plain[0, 0] > 0 and dc_plain[1, 0] > 0

@@ -27,7 +27,7 @@ def test_kernel_matches_assembly(modes, stiffness, inertia):
     scale = np.concatenate([np.full(model.n_modes, 0.5), np.full(model.n_modes, 2.0), np.full(model.n_aero_states, 0.1)])
     for U in (0.0, 17.0, 35.5):
         x = rng.normal(size=model.n_states) * scale
-        u = rng.normal(size=3 * model.n_flaps) * 0.05
+        u = rng.normal(size=model.n_inputs) * 0.05
         want = model.derivative(x, U, u)
         assert np.allclose(fast.derivative(x, U, u), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
         stepped = x.copy()
@@ -37,11 +37,12 @@ def test_kernel_matches_assembly(modes, stiffness, inertia):
 
 
 def test_inputs_sampled_within_the_step_keep_fourth_order():
-    """A flap moving as sin(w t): sampling u at start/middle/end gives RK4's h^4 error; holding it, h^1."""
+    """A flap and a gust moving as sin(w t): sampling u at start/middle/end gives RK4's h^4 error; holding it, h^1."""
     model = build_model(load_wing("hale"), 2, 2)
     fast = FastRHS(model)
     w, U, T = 20.0, 20.0, 0.2
-    beta = lambda t: np.array([0.02 * np.sin(w * t), 0.02 * w * np.cos(w * t), -0.02 * w * w * np.sin(w * t)])
+    beta = lambda t: np.array([0.02 * np.sin(w * t), 0.02 * w * np.cos(w * t), -0.02 * w * w * np.sin(w * t),
+                               0.5 * np.sin(w * t)])
 
     def run(substeps, sampled):
         x = np.zeros(model.n_states)

@@ -67,7 +67,7 @@ def test_fused_rhs_equals_the_model_derivative(hale):
         for U in (0.0, 17.0, 38.5):
             rhs.set_airspeed(U)
             x = rng.normal(size=model.n_states) * 0.4
-            u = rng.normal(size=3 * model.n_flaps) * 0.1
+            u = rng.normal(size=model.n_inputs) * 0.1
             ref = model.derivative(x, U, u)
             assert np.max(np.abs(rhs(x, u) - ref)) <= 1e-12 * np.max(np.abs(ref))
 

@@ -258,9 +258,11 @@ def test_one_element_mid_point_drive_destabilises_the_third_torsion_mode():
 # --- states, time marching, errors -------------------------------------------------------------------------
 
 def test_state_counts_follow_seed_table7():
-    assert build_model(seed_section(), aero_model="peters2d", states=7).n_aero_states == 7
+    """Peters' own states as in the seed, then the two Kuessner gust states every model carries."""
+    assert build_model(seed_section(), aero_model="peters2d", states=7).n_aero_states == 7 + 2
     model = build_model(load_wing("hale"), 1, 1, aero_model="peters2d", states=8, elements=5)
-    assert model.n_aero_states == 40 and len(set(model.aero.state_labels)) == 40
+    assert model.n_aero_states == 40 + 2 and len(set(model.aero.state_labels)) == 42
+    assert model.aero.state_labels[-2:] == ("kussner_1", "kussner_2")
 
 
 def test_inflow_eigenvalues_are_stable_and_scale_with_airspeed():

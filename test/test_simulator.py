@@ -194,7 +194,7 @@ def test_constant_flap_settles_on_the_linear_static_solution(hale):
     for _ in range(25000):
         sim.step(20.0, [0.05])
     ls = model.linear_system(20.0)
-    u = np.array([0.05, 0.0, 0.0])
+    u = np.array([0.05, 0.0, 0.0, 0.0])  # flap, its rate and acceleration, no gust
     x_ss = -np.linalg.solve(ls.A, ls.B @ u)
     st = sim.state()
     tip_ss = ls.C @ x_ss

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["AeroSystem", "AeroModel", "zero_system", "check_count"]
+__all__ = ["AeroSystem", "AeroModel", "zero_system", "check_count", "join"]
 
 
 @dataclass(frozen=True)
@@ -30,12 +30,12 @@ class AeroSystem:
     Cq: np.ndarray  # (n, n)
     Kq: np.ndarray  # (n, n)
     E: np.ndarray   # (n, n_a)
-    Fu: np.ndarray  # (n, 3F)
+    Fu: np.ndarray  # (n, n_u): 3F flap inputs, then any appended (the gust velocity)
     A: np.ndarray   # (n_a, n_a)
     B0: np.ndarray  # (n_a, n)
     B1: np.ndarray  # (n_a, n)
     B2: np.ndarray  # (n_a, n)
-    Bu: np.ndarray  # (n_a, 3F)
+    Bu: np.ndarray  # (n_a, n_u)
 
     def __add__(self, other: "AeroSystem") -> "AeroSystem":
         return AeroSystem(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
@@ -77,6 +77,11 @@ class AeroModel:
     def n_states(self) -> int:
         return self.coefficients[0].n_states
 
+    @property
+    def n_inputs(self) -> int:
+        """Columns of Fu and Bu: the 3F flap inputs, then any further inputs the model appends."""
+        return self.coefficients[0].Fu.shape[1]
+
     def at(self, airspeed_mps: float) -> AeroSystem:
         """The operator at airspeed U (m/s)."""
         c0, c1, c2 = self.coefficients
@@ -90,3 +95,21 @@ def check_count(name: str, value, low: int, high: int | None = None) -> int:
         bounds = f"in {low}..{high}" if high is not None else f">= {low}"
         raise ValueError(f"{name}: expected an integer {bounds}, got {value!r}")
     return int(value)
+
+
+def join(first: AeroModel, second: AeroModel) -> AeroModel:
+    """One operator of two models acting on the same structure: states [x_a1, x_a2], inputs [u1, u2].
+
+    Structural-kinematics loads add (Mq, Cq, Kq), each model's states load through its own E and are
+    driven by its own inputs (Bu block-diagonal); the name is the first model's.
+    """
+    def combine(a: AeroSystem, b: AeroSystem) -> AeroSystem:
+        zeros = np.zeros
+        return AeroSystem(
+            Mq=a.Mq + b.Mq, Cq=a.Cq + b.Cq, Kq=a.Kq + b.Kq, E=np.hstack([a.E, b.E]), Fu=np.hstack([a.Fu, b.Fu]),
+            A=np.block([[a.A, zeros((a.n_states, b.n_states))], [zeros((b.n_states, a.n_states)), b.A]]),
+            B0=np.vstack([a.B0, b.B0]), B1=np.vstack([a.B1, b.B1]), B2=np.vstack([a.B2, b.B2]),
+            Bu=np.block([[a.Bu, zeros((a.n_states, b.Fu.shape[1]))], [zeros((b.n_states, a.Fu.shape[1])), b.Bu]]))
+
+    coefficients = tuple(combine(a, b) for a, b in zip(first.coefficients, second.coefficients))
+    return AeroModel(first.name, coefficients, first.state_labels + second.state_labels)

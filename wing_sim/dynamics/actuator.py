@@ -129,10 +129,11 @@ class FlapActuator:
         return out
 
     def inputs(self, out: np.ndarray | None = None) -> np.ndarray:
-        """u = [beta (F) rad, beta_t (F) rad/s, beta_tt (F) rad/s^2] of the current servo state."""
+        """u = [beta (F) rad, beta_t (F) rad/s, beta_tt (F) rad/s^2] of the current servo state (into the first
+        3F entries of `out`, which may be longer: the model's further inputs are left as they are)."""
         out = self._u if out is None else out
         F = self.n_flaps
         out[:F] = self.beta
         out[F:2 * F] = self.beta_t
-        out[2 * F:] = self.beta_tt
+        out[2 * F:3 * F] = self.beta_tt
         return out

@@ -1,7 +1,7 @@
 """The assembled aeroelastic system: structure + any aerodynamic model, through one path.
 
-State x = [eta (n), eta_t (n), x_a (n_a)], inputs u = [beta (F), beta_t (F), beta_tt (F)] (rad, rad/s,
-rad/s^2). With the aerodynamic operator of `wing_sim.aero.base` the equations are
+State x = [eta (n), eta_t (n), x_a (n_a)], inputs u = [beta (F), beta_t (F), beta_tt (F), w_g] (rad, rad/s,
+rad/s^2, and the vertical gust velocity m/s, `wing_sim.aero.gust`; its two Kuessner states end x_a). With the aerodynamic operator of `wing_sim.aero.base` the equations are
 
   (M0 + M_nl(eta) - Mq) eta_tt = -(C0 - Cq) eta_t - (K0 - Kq) eta + E x_a + Fu u - f_nl(eta, eta_t)
   x_a_t = A x_a + B0 eta + B1 eta_t + B2 eta_tt + Bu u
@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from wing_sim.aero.base import AeroModel, AeroSystem
+from wing_sim.aero.base import AeroModel, AeroSystem, join
+from wing_sim.aero.gust import GUST_INPUT_LABEL, kussner_gust_model
 from wing_sim.structure.galerkin import Structure, build_structure
 from wing_sim.wing import TypicalSection, Wing
 
@@ -72,6 +73,16 @@ class AeroelasticModel:
         return 2 * self.n_modes + self.n_aero_states
 
     @property
+    def n_inputs(self) -> int:
+        """Inputs u of the assembled operator (columns of Fu, Bu): 3F flap inputs first, then any others."""
+        return self.aero.n_inputs
+
+    @property
+    def gust_input(self) -> int:
+        """Index of the vertical gust velocity w_g (m/s) in the inputs u (after the 3F flap inputs)."""
+        return 3 * self.n_flaps
+
+    @property
     def mode_names(self) -> tuple[str, ...]:
         basis = self.structure.basis
         return tuple(f"bending_{k + 1}" for k in range(basis.n_bending)) + tuple(
@@ -85,8 +96,9 @@ class AeroelasticModel:
     @property
     def input_labels(self) -> tuple[str, ...]:
         F = range(self.n_flaps)
-        return tuple(f"flap_{f + 1}_rad" for f in F) + tuple(f"flap_{f + 1}_rate_rad_s" for f in F) + tuple(
+        flaps = tuple(f"flap_{f + 1}_rad" for f in F) + tuple(f"flap_{f + 1}_rate_rad_s" for f in F) + tuple(
             f"flap_{f + 1}_accel_rad_s2" for f in F)
+        return flaps + (GUST_INPUT_LABEL,)
 
     def output_matrix(self) -> np.ndarray:
         """(4, n_states) map to [tip deflection m, tip twist rad, their rates m/s, rad/s]."""
@@ -131,7 +143,7 @@ class AeroelasticModel:
         """x_t of the full (nonlinear when enabled) system at airspeed U and flap inputs u."""
         s, a, n = self.structure, self.aero_at(airspeed_mps), self.n_modes
         eta, eta_d, xa = x[:n], x[n: 2 * n], x[2 * n:]
-        u = np.zeros(3 * self.n_flaps) if u is None else u
+        u = np.zeros(self.n_inputs) if u is None else u
         mass = s.mass - a.Mq
         force = (a.Cq - s.damping) @ eta_d + (a.Kq - s.stiffness) @ eta + a.E @ xa + a.Fu @ u
         if self.nonlinear is not None:
@@ -155,7 +167,9 @@ def build_model(model: Wing | TypicalSection, bending_modes: int = 1, torsion_mo
                 damping_ratio: float | None = None, **aero_options) -> AeroelasticModel:
     """Assemble a wing (P = bending_modes, Q = torsion_modes) or section with the named aerodynamics.
 
-    aero_options go to the aerodynamic factory (e.g. states=8, elements=5 for peters2d).
+    aero_options go to the aerodynamic factory (e.g. states=8, elements=5 for peters2d). Every model
+    carries the vertical-gust lift (`wing_sim.aero.gust`): two Kuessner states after the model's own
+    and the gust velocity w_g (m/s) as the last input.
     """
     module, factory = _aero_factory(aero_model)
     breakpoints = ()
@@ -163,6 +177,7 @@ def build_model(model: Wing | TypicalSection, bending_modes: int = 1, torsion_mo
         breakpoints = module.breakpoints_m(model, **aero_options)
     structure = build_structure(model, bending_modes, torsion_modes, damping_ratio, breakpoints)
     aero = factory(structure, model.flaps, model.air_density_kg_m3, **aero_options)
+    aero = join(aero, kussner_gust_model(structure.basis, model.air_density_kg_m3))
     nonlinear = None
     if nonlinear_stiffness or nonlinear_inertia:
         if not isinstance(model, Wing):

@@ -125,7 +125,7 @@ class AeroelasticRHS:
         self.Q = s.basis.n_torsion
         self.na = na = model.n_aero_states
         self.n_states = N = 2 * n + na
-        self.n_inputs = nu = 3 * model.n_flaps
+        self.n_inputs = nu = model.n_inputs
         coeffs = model.aero.coefficients
         # U-polynomial parts (p = 0, 1, 2) of the mass, the state map G and the input map H
         self._mass = [np.zeros((n, n)) for _ in range(3)]
@@ -201,7 +201,7 @@ class AeroelasticRHS:
         self.airspeed_mps = U
 
     def input_forcing(self, u: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Forcing vector H(U) u (n + n_a) of flap inputs u = [beta, beta_t, beta_tt] (3F)."""
+        """Forcing vector H(U) u (n + n_a) of inputs u = [beta, beta_t, beta_tt (3F), w_g m/s]."""
         out = np.zeros(self.n + self.na) if out is None else out
         if self.n_inputs:
             np.dot(self.H, u, out=out)

@@ -226,6 +226,20 @@ def _rk4_record(x, inputs, dt, substeps, n_samples, ops, meta, index, work, out)
 
 
 @njit(cache=True)
+def _rk4_record_gust(x, held, gust_index, gust, fractions, dt, substeps, every, ops, meta, index, work, inputs, out):
+    """len(gust) - 1 ticks of dt (substeps RK4 steps each) at inputs `held` except column gust_index,
+    w_g = gust[t] + (gust[t + 1] - gust[t]) * fractions at the sub-step points; x into out every `every` ticks."""
+    for t in range(gust.shape[0] - 1):
+        w0, dw = gust[t], gust[t + 1] - gust[t]
+        for r in range(3 * substeps):
+            inputs[r, :] = held
+            inputs[r, gust_index] = w0 + dw * fractions[r]
+        _rk4(x, inputs, dt, substeps, ops, meta, index, work)
+        if (t + 1) % every == 0:
+            out[(t + 1) // every - 1, :] = x
+
+
+@njit(cache=True)
 def _derivative(x, u, ops, meta, index, work):
     """One right-hand-side evaluation through the packed operands (used by checks)."""
     out = np.zeros(x.shape[0])
@@ -256,7 +270,7 @@ class FastRHS:
         self.P, self.Q = P, Q = basis.n_bending, basis.n_torsion
         n = P + Q
         self.n_states = m = model.n_states
-        self.n_inputs = nu = 3 * model.n_flaps
+        self.n_inputs = nu = model.n_inputs
         self.n_aero = na = model.n_aero_states
         c = model.aero.coefficients
         self._coeffs = {name: tuple(np.ascontiguousarray(getattr(c[p], name), dtype=float) for p in range(3))
@@ -344,6 +358,19 @@ class FastRHS:
             held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
         held[:] = u
         _rk4_record(x, held, dt_s, substeps, out.shape[0], self.ops, self.meta, self.index, self.work, out)
+
+    def record_gust(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, gust_index: int, gust_ticks: np.ndarray,
+                    fractions: np.ndarray, dt_s: float, substeps: int, every: int, out: np.ndarray) -> None:
+        """len(gust_ticks) - 1 `step`s of dt_s at inputs u (nu) except column gust_index: w_g linearly
+        interpolated between the tick values gust_ticks (m/s) at the sub-step points `fractions`
+        (3 * substeps, in units of dt_s); x copied into out every `every` ticks."""
+        if airspeed_mps != self.airspeed_mps:
+            self.set_airspeed(airspeed_mps)
+        held = self._held.get(substeps)
+        if held is None:
+            held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
+        _rk4_record_gust(x, np.ascontiguousarray(u, dtype=float), int(gust_index), gust_ticks, fractions, dt_s,
+                         substeps, int(every), self.ops, self.meta, self.index, self.work, held, out)
 
 
 def _pack_nonlinear(nl, P: int, Q: int):

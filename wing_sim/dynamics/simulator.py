@@ -31,6 +31,7 @@ from typing import Callable
 
 import numpy as np
 
+from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.dynamics.actuator import FlapActuator
 from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 from wing_sim.dynamics.kernel import FastRHS
@@ -99,6 +100,9 @@ class Simulator:
         self.rhs = AeroelasticRHS(model)  # linearisation for the sub-step sizing, and the reference path
         self._fast = FastRHS(model)  # the compiled RK4 of every fixed step
         self._inputs: dict[int, np.ndarray] = {}
+        self._fractions: dict[int, np.ndarray] = {}  # RK4 input points of a tick, as fractions of dt_s
+        self._gust_index = model.gust_input
+        self.gust_mps = 0.0  # the vertical gust velocity at the end of the last tick, m/s
         self.actuator = FlapActuator(model.model.flaps)
         basis = model.structure.basis
         self._P, self._n = basis.n_bending, basis.n_modes
@@ -191,6 +195,8 @@ class Simulator:
         self.airspeed_mps = 0.0
         self.actuator.reset()
         self._command[:] = 0.0
+        self._u[:] = 0.0
+        self.gust_mps = 0.0
         self.valid, self.reason = True, ""
 
     def kick(self, tip_velocity_mps: float = 0.5) -> None:
@@ -233,13 +239,32 @@ class Simulator:
             raise ValueError(f"flap_command_rad: must be finite, got {cmd.tolist()}")
         self._command[:] = cmd
 
-    def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
-        """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators).
+    def _gust_profile(self, gust_mps, substeps: int) -> np.ndarray:
+        """w_g (m/s) at the 3 * substeps RK4 input points of a tick: gust_mps is one value held over the
+        tick or (value at its start, value at its end), linearly interpolated."""
+        try:
+            w = np.asarray(gust_mps, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"gust_mps: expected a number or (start, end) in m/s, got {gust_mps!r}") from None
+        if w.size not in (1, 2) or not np.isfinite(w).all():
+            raise ValueError(f"gust_mps: expected one finite value or (start, end) in m/s, got {gust_mps!r}")
+        fractions = self._fractions.get(substeps)
+        if fractions is None:
+            j = np.arange(substeps)
+            fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
+        w0, w1 = float(w[0]), float(w[-1])
+        return w0 + (w1 - w0) * fractions
+
+    def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None, gust_mps=0.0) -> bool:
+        """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators)
+        and the vertical gust velocity gust_mps (m/s, up; one value held over the tick, or the values at
+        the tick's start and end, linearly interpolated: `wing_sim.aero.gust`).
 
         Returns the validity after the step. Bad input (non-finite or negative airspeed, wrong-length
-        or non-finite flap array) raises ValueError before anything changes. No-op while invalid.
+        or non-finite flap array, non-finite gust) raises ValueError before anything changes. No-op while invalid.
         """
         self._check_command(airspeed_mps, flap_command_rad)
+        gust = self._gust_profile(gust_mps, self.stability.substeps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
@@ -261,12 +286,18 @@ class Simulator:
                 inputs[3 * j + 2] = act.inputs(u)
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
+        if gust.size != 3 * k:  # the sub-step count was re-sized for this airspeed
+            gust = self._gust_profile(gust_mps, k)
+        inputs[:, self._gust_index] = gust
+        self.gust_mps = float(gust[-1])
         self._fast.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
         return self._check_validity()
 
-    def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
-        """n_ticks steps at a constant airspeed and flap command, in one compiled call where possible.
+    def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None,
+                gust_mps: float = 0.0) -> bool:
+        """n_ticks steps at a constant airspeed, flap command and gust velocity (m/s), in one compiled call
+        where possible.
 
         Identical arithmetic to n_ticks calls of `step` while the servos rest on their command (the
         inputs are then constant); otherwise it is those calls. Validity is checked at the end of the
@@ -275,32 +306,67 @@ class Simulator:
         self._check_command(airspeed_mps, flap_command_rad)
         if self.n_flaps and not self.actuator.settled_on(self._command):
             for _ in range(n_ticks):
-                if not self.step(airspeed_mps, flap_command_rad):
+                if not self.step(airspeed_mps, flap_command_rad, gust_mps):
                     return False
             return True
+        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
         if not self.valid or n_ticks < 1:
             return self.valid
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
+        self.gust_mps = float(self._u[self._gust_index])
         self._fast.step(self.x, U, self.actuator.inputs(self._u), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
         self.ticks += n_ticks
         return self._check_validity()
 
-    def record(self, n_samples: int, every: int, airspeed_mps: float) -> np.ndarray:
-        """n_samples x every ticks at constant airspeed with the servos at rest, one compiled call.
+    def record(self, n_samples: int, every: int, airspeed_mps: float, gust_mps: float = 0.0) -> np.ndarray:
+        """n_samples x every ticks at constant airspeed and gust velocity (m/s) with the servos at rest,
+        one compiled call.
 
         Returns the states after every `every` ticks (n_samples, n_states), cut at the first sample
         outside the validity range (where the simulator is then held, like `step`).
         """
         U = float(airspeed_mps)
+        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
+        self.gust_mps = float(self._u[self._gust_index])
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
         self._fast.record(self.x, U, self.actuator.inputs(self._u), every * self.dt_s, every * k, out)
+        return self._keep_valid(out, every)
+
+    def record_gust(self, gust_ticks_mps: np.ndarray, every: int, airspeed_mps: float) -> np.ndarray:
+        """len(gust_ticks_mps) - 1 ticks at constant airspeed with the servos at rest, w_g given at the tick
+        times (m/s; linearly interpolated within each tick, as `step` with (start, end)), one compiled call.
+
+        The same arithmetic as those `step` calls. Returns the states after every `every` ticks,
+        cut at the first sample outside the validity range (then held, like `step`).
+        """
+        U = float(airspeed_mps)
+        gust = np.ascontiguousarray(gust_ticks_mps, dtype=float)
+        if gust.ndim != 1 or gust.size < 2 or not np.isfinite(gust).all():
+            raise ValueError("gust_ticks_mps: expected at least two finite values (m/s), one per tick time")
+        if not self.valid:
+            return np.empty((0, self.n_states))
+        if U > self._stability_speed:
+            self._size_substeps(max(U, 1.25 * self._stability_speed))
+        self.airspeed_mps = U
+        k = self.stability.substeps
+        n_samples = (gust.size - 1) // every
+        out = np.empty((n_samples, self.n_states))
+        self._gust_profile(0.0, k)
+        self._fast.record_gust(self.x, U, self.actuator.inputs(self._u), self._gust_index, gust[:n_samples * every + 1],
+                               self._fractions[k], self.dt_s, k, every, out)
+        self.gust_mps = float(gust[n_samples * every])
+        return self._keep_valid(out, every)
+
+    def _keep_valid(self, out: np.ndarray, every: int) -> np.ndarray:
+        """Recorded rows up to the first invalid one (the state then set to it), ticks counted."""
+        n_samples = out.shape[0]
         bad = self._invalid_rows(out)
         if bad < n_samples:
             out = out[:bad + 1]
@@ -404,12 +470,18 @@ class TimeHistory:
     valid: bool = True
     reason: str = ""
     info: dict = field(default_factory=dict)
+    gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
+    root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
 
     def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates."""
+        """Named 1-D columns: time, airspeed, gust, tip outputs, root bending moment, flaps, modal amplitudes
+        and rates."""
         cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
                 "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
                 "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
+        for name in ("gust_mps", "root_bending_moment_nm"):
+            if getattr(self, name) is not None:
+                cols["gust_velocity_mps" if name == "gust_mps" else name] = getattr(self, name)
         for f in range(self.flap_rad.shape[1]):
             cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
         for k, name in enumerate(self.mode_names):
@@ -453,14 +525,17 @@ def _as_function(value, name: str, size: int | None = None) -> Callable[[float],
 def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick_tip_velocity_mps: float = 0.5,
              kicks: tuple[tuple[float, float], ...] = (), eta0=None, integrator: str = "fixed", dt_s: float = 0.001,
              sample_dt_s: float = 0.005, limits: ValidityLimits = ValidityLimits(), method: str = "DOP853",
-             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1) -> TimeHistory:
+             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1, gusts=(),
+             turbulence=None) -> TimeHistory:
     """Time response of `model` over [0, duration_s] (SI units), sampled every sample_dt_s.
 
     airspeed_mps: a number or a function of time t (s); flap_command_rad: None, a (F,) array or a
     function of t giving one; kick_tip_velocity_mps: the initial perturbation (tip velocity through
     the first bending mode, `Simulator.kick`); kicks: further (time_s, tip_velocity_mps) impulses;
     eta0: an initial displacement (n,) instead of/with the kick; min_substeps: RK4 sub-steps per dt_s
-    at least (fixed integrator).
+    at least (fixed integrator); gusts: `OneMinusCosineGust`s, turbulence: a `TurbulenceSpec` or None
+    (wing_sim.disturbances; w_g sampled at the ticks and linearly interpolated within each, as in the
+    node, fixed integrator only).
     integrator 'fixed': the `Simulator` (RK4, dt_s; airspeed and flap command sampled at mid-tick and
     held over the tick, the command through the discrete actuators); 'reference': solve_ivp (method,
     rtol, atol) on the wing together with the continuous-time actuator law
@@ -485,7 +560,12 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
         sim.set_state(eta=eta0)
     sim.kick(kick_tip_velocity_mps)
     start = time.perf_counter()
-    if integrator == "fixed":
+    gust_input = GustInput(dt_s, turbulence, gusts)
+    if gust_input.active and integrator != "fixed":
+        raise ValueError("gusts / turbulence: need the fixed-step integrator (w_g is given per tick)")
+    if gust_input.active:
+        history = _run_gust(sim, n_ticks, every, speed, flaps, kick_ticks, gust_input)
+    elif integrator == "fixed":
         history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks)
     else:
         history = _run_reference(sim, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol)
@@ -498,14 +578,53 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
     return history
 
 
-def _history(sim: Simulator, times, states, speeds, flaps, valid, reason) -> TimeHistory:
+def _history(sim: Simulator, times, states, speeds, flaps, valid, reason, gust=None) -> TimeHistory:
     X = np.array(states).reshape(len(times), -1)
-    n = sim._n
+    n, P = sim._n, sim._P
     tip = np.array([sim.tip(x) for x in X]).reshape(len(times), 4)
     return TimeHistory(time_s=np.array(times), eta=X[:, :n], eta_d=X[:, n:2 * n], x_a=X[:, 2 * n:],
                        airspeed_mps=np.array(speeds), flap_rad=np.array(flaps).reshape(len(times), sim.n_flaps),
                        tip_deflection_m=tip[:, 0], tip_twist_rad=tip[:, 1], tip_deflection_rate_mps=tip[:, 2],
-                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason)
+                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason,
+                       gust_mps=None if gust is None else np.array(gust, dtype=float),
+                       root_bending_moment_nm=X[:, :P] @ sim._root_moment)
+
+
+def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: GustInput,
+              chunk_ticks: int = 200_000) -> TimeHistory:
+    """_run_fixed with a vertical gust: w_g from `gust` at the ticks. Constant airspeed and command:
+    stretches between kicks in compiled calls (`Simulator.record_gust`, the same arithmetic as
+    tick-by-tick `step`s, validity checked on the samples); otherwise tick by tick."""
+    dt = sim.dt_s
+    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], []
+    times, states, speeds, flap_log, w_log = logs
+    pending = list(kick_ticks)
+    batched = getattr(speed, "constant", False) and getattr(flaps, "constant", False)
+    k = 0
+    while k < n_ticks and sim.valid:
+        while pending and pending[0][0] <= k:
+            sim.kick(pending.pop(0)[1])
+        U = float(speed((k + 0.5) * dt))
+        if not w_log:
+            w_log.append(float(gust.series(0, U)[0]))
+        if batched and k % every == 0 and sim.actuator.settled_on(np.asarray(flaps(0.0), float)):
+            stop = min(n_ticks, pending[0][0] if pending else n_ticks, k + chunk_ticks)
+            n = (stop - k) // every * every
+            if n > 0:
+                w = gust.series(n, U)
+                block = sim.record_gust(w, every, U)
+                for j, row in enumerate(block):
+                    times.append((k + (j + 1) * every) * dt), states.append(row), speeds.append(U)
+                    flap_log.append(sim.actuator.beta.copy()), w_log.append(float(w[(j + 1) * every]))
+                k += n
+                continue
+        if not sim.step(U, flaps((k + 0.5) * dt), gust.pair(U)):
+            break
+        k += 1
+        if k % every == 0:
+            times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(U)
+            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps)
+    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
 
 
 def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> TimeHistory:
@@ -571,7 +690,7 @@ def _run_reference(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, met
     dt, rhs, act = sim.dt_s, sim.rhs, sim.actuator
     F, N = sim.n_flaps, sim.n_states
     forcing = np.zeros(rhs.n + rhs.na)
-    u = np.zeros(3 * F)
+    u = np.zeros(rhs.n_inputs)
     P, n = sim._P, sim._n
 
     def fun(t, y):  # y = [x (aeroelastic), beta (F), beta_t (F)]: the actuators integrated with the wing
@@ -579,7 +698,7 @@ def _run_reference(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, met
         out = np.empty_like(y)
         if F:
             servo = act.derivative(y[N:N + F], y[N + F:], np.asarray(flaps(t), float).reshape(-1))
-            u[:F], u[F:2 * F], u[2 * F:] = y[N:N + F], servo[:F], servo[F:]
+            u[:F], u[F:2 * F], u[2 * F:3 * F] = y[N:N + F], servo[:F], servo[F:]
             rhs.input_forcing(u, forcing)
             out[N:] = servo
         rhs.evaluate(y[:N], forcing, out[:N])
