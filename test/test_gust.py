@@ -10,8 +10,13 @@ from scipy.linalg import expm
 from scipy.special import hankel2, jv
 
 from wing_sim.aero.gust import KUSSNER_TWO_TERM, kussner
-from wing_sim.disturbances.discrete import (OneMinusCosineGust, cs25_alleviation_factor, cs25_gust_amplitude,
-                                            cs25_reference_velocity, parse_gust)
+from wing_sim.disturbances.discrete import (
+    OneMinusCosineGust,
+    cs25_alleviation_factor,
+    cs25_gust_amplitude,
+    cs25_reference_velocity,
+    parse_gust,
+)
 from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.disturbances.turbulence import TurbulenceSpec
 from wing_sim.dynamics.aeroelastic import build_model

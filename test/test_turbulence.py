@@ -9,8 +9,7 @@ from scipy.integrate import quad
 from scipy.linalg import solve_continuous_lyapunov
 from scipy.signal import welch
 
-from wing_sim.disturbances.turbulence import (TurbulenceGenerator, TurbulenceSpec, _discretise, parse_turbulence,
-                                              shaping_filter)
+from wing_sim.disturbances.turbulence import TurbulenceGenerator, TurbulenceSpec, _discretise, parse_turbulence, shaping_filter
 
 U = 25.0
 # A short length scale (T = L / U = 0.4 s) so that 4 h of simulated time hold 36000 correlation times:

@@ -1,7 +1,8 @@
 """The assembled aeroelastic system: structure + any aerodynamic model, through one path.
 
 State x = [eta (n), eta_t (n), x_a (n_a)], inputs u = [beta (F), beta_t (F), beta_tt (F), w_g] (rad, rad/s,
-rad/s^2, and the vertical gust velocity m/s, `wing_sim.aero.gust`; its two Kuessner states end x_a). With the aerodynamic operator of `wing_sim.aero.base` the equations are
+rad/s^2, and the vertical gust velocity m/s, `wing_sim.aero.gust`; its two Kuessner states end x_a).
+With the aerodynamic operator of `wing_sim.aero.base` the equations are
 
   (M0 + M_nl(eta) - Mq) eta_tt = -(C0 - Cq) eta_t - (K0 - Kq) eta + E x_a + Fu u - f_nl(eta, eta_t)
   x_a_t = A x_a + B0 eta + B1 eta_t + B2 eta_tt + Bu u
