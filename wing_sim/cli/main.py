@@ -20,6 +20,7 @@ COMMANDS = {
     "linearize": "export the linear state space x' = A x + B u, y = C x at an airspeed (.npz)",
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
     "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram)",
+    "gust": "linear gust response: frequency response to w_g, RMS in turbulence (PSD method)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze, recover",
 }

@@ -9,9 +9,11 @@ schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
+from wing_sim.analysis.gust_response import response_peaks
 from wing_sim.cli.common import (
     add_marching_arguments,
     add_model_arguments,
@@ -75,6 +77,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--gust", action="append", default=[], metavar="1cos:amplitude=M/S,gradient=M,start=S",
+                        help="a 1-cos vertical gust (CS-25.341 shape; amplitude U_ds m/s, gradient H m, start s); "
+                             "repeatable")
+    parser.add_argument("--turbulence", metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
+                        help="continuous vertical turbulence (rms m/s, length scale m, noise seed)")
 
 
 def lco_summary(history, window_fraction: float = 0.25) -> dict:
@@ -85,6 +92,7 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
         return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
     deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
     twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
+    moment = analyze(history.time_s, history.root_bending_moment_nm, window_fraction=window_fraction)
     decayed = bool(twist.decayed and deflection.decayed)
     lco = None
     if history.valid and twist.is_lco and deflection.is_lco:
@@ -97,7 +105,8 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
     return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
             "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
             "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
+                    "root_bending_moment_nm": moment.rms},
             "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
             "frequency_hz": twist.frequency_hz}
 
@@ -156,9 +165,16 @@ def run(args) -> int:
         warn_if_heavy(args, tick_s * args.duration / args.dt, f"{args.duration:g} s of simulated time")
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    gusts = tuple(parse_gust(text) for text in args.gust)
+    turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
+    if (gusts or turbulence) and args.integrator != "fixed":
+        raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
                        integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
-                       atol=1e-12, limits=limits, min_substeps=args.substeps)
+                       atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
     if args.output:
         history.save(args.output)
     summary = lco_summary(history, args.window)
@@ -168,7 +184,8 @@ def run(args) -> int:
               "integrator": args.integrator, "dt_s": args.dt, "substeps": info["substeps"],
               "h_lambda_max": info["h_lambda_max"], "nonlinear_stiffness": info["nonlinear_stiffness"],
               "nonlinear_inertia": info["nonlinear_inertia"], "kick_tip_velocity_mps": args.kick,
-              "wall_time_s": info["wall_time_s"]}
+              "wall_time_s": info["wall_time_s"], "peaks": response_peaks(history),
+              "gusts": [asdict(g) for g in gusts], "turbulence": asdict(turbulence) if turbulence else None}
     if args.plot:
         label = f"{model.model.name} {model.aero.name} P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s"
         plot_history(history, args.plot, label, args.window)
@@ -180,6 +197,9 @@ def run(args) -> int:
           f"{result['final_time_s']:.3f} s simulated in {info['wall_time_s']:.1f} s")
     if not history.valid:
         print(f"  stopped: {history.reason}")
+    if gusts or turbulence:
+        pk = result["peaks"]
+        print("  peaks: " + ", ".join(f"{name} {pk[name]['min']:.4g}..{pk[name]['max']:.4g}" for name in pk if pk[name]))
     if summary["window_s"] is not None:
         w = summary["window_s"]
         print(f"  settled window {w[0]:.2f}-{w[1]:.2f} s: growth ratio (twist) {summary['growth_ratio']['tip_twist']:.4f}")

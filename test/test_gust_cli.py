@@ -1,0 +1,77 @@
+"""`wing-sim simulate --gust/--turbulence` and `wing-sim gust`: JSON against the library, errors."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from wing_sim.analysis.gust_response import frequency_response, psd_rms
+from wing_sim.cli.main import main
+from wing_sim.disturbances.discrete import OneMinusCosineGust
+from wing_sim.disturbances.turbulence import TurbulenceSpec
+from wing_sim.dynamics.aeroelastic import build_model
+from wing_sim.dynamics.simulator import simulate
+from wing_sim.wing import load_wing
+
+
+def run_json(capsys, *argv):
+    assert main(list(argv)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_simulate_gust_json_has_the_peaks_of_the_library_run(capsys, tmp_path):
+    out = run_json(capsys, "simulate", "--speed", "25", "--modes", "3", "3", "--duration", "6", "--kick", "0",
+                   "--gust", "1cos:amplitude=1,gradient=10,start=2", "--json", "--output", str(tmp_path / "g.csv"))
+    model = build_model(load_wing("hale"), 3, 3, nonlinear_stiffness=True, nonlinear_inertia=True)
+    h = simulate(model, 6.0, 25.0, kick_tip_velocity_mps=0.0, gusts=(OneMinusCosineGust(1.0, 10.0, 2.0),))
+    for name in ("tip_deflection_m", "tip_twist_rad", "root_bending_moment_nm"):
+        y = getattr(h, name)
+        assert out["peaks"][name]["max"] == pytest.approx(y.max(), rel=1e-12)
+        assert out["peaks"][name]["t_max_s"] == pytest.approx(h.time_s[np.argmax(y)])
+        assert out["peaks"][name]["min"] == pytest.approx(y.min(), rel=1e-12, abs=1e-15)
+    assert out["peaks"]["tip_deflection_m"]["t_max_s"] > 2.0 and out["rms"]["root_bending_moment_nm"] > 0
+    assert out["gusts"] == [{"amplitude_mps": 1.0, "gradient_m": 10.0, "start_s": 2.0}]
+    data = np.genfromtxt(tmp_path / "g.csv", delimiter=",", names=True)
+    assert data["gust_velocity_mps"].max() == pytest.approx(1.0, abs=1e-9)
+    assert np.allclose(data["root_bending_moment_nm"], h.root_bending_moment_nm)
+
+
+def test_simulate_turbulence_seed_gives_the_same_run(capsys):
+    args = ("simulate", "--speed", "25", "--modes", "2", "2", "--duration", "3", "--kick", "0",
+            "--turbulence", "dryden:sigma=1,length=533.4,seed=7", "--json")
+    a, b = run_json(capsys, *args), run_json(capsys, *args)
+    assert a["peaks"] == b["peaks"] and a["turbulence"]["seed"] == 7
+    c = run_json(capsys, *args[:-2], "von_karman:sigma=1,length=533.4,seed=8", "--json")
+    assert c["peaks"] != a["peaks"]
+
+
+def test_gust_command_frequency_response_and_psd_rms(capsys, tmp_path):
+    out = run_json(capsys, "gust", "--modes", "3", "3", "--speed", "25", "--omegas", "0,0.5,1,5",
+                   "--turbulence", "dryden:sigma=2,length=300", "--json", "--plot", str(tmp_path / "g.png"))
+    model = build_model(load_wing("hale"), 3, 3)
+    G = frequency_response(model, 25.0, [0.0, 0.5, 1.0, 5.0])
+    rows = out["frequency_response"]
+    assert [r["omega_rad_s"] for r in rows] == [0.0, 0.5, 1.0, 5.0]
+    for row, g in zip(rows, G):
+        assert row["tip_deflection_m"]["magnitude"] == pytest.approx(abs(g[0]), rel=1e-10)
+        assert row["root_bending_moment_nm"]["phase_deg"] == pytest.approx(math.degrees(np.angle(g[2])), abs=1e-8)
+    ls = model.linear_system(25.0)  # static response: -C A^-1 B_w
+    static = -ls.C @ np.linalg.solve(ls.A, ls.B[:, -1])
+    assert rows[0]["tip_deflection_m"]["magnitude"] == pytest.approx(abs(static[0]), rel=1e-10)
+    expected = psd_rms(model, 25.0, TurbulenceSpec("dryden", 2.0, 300.0)).rms
+    assert out["rms"] == pytest.approx(expected, rel=1e-12)
+    assert out["rms_lyapunov"]["tip_deflection_m"] == pytest.approx(expected["tip_deflection_m"], rel=1e-5)
+    assert (tmp_path / "g.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("argv, message", [
+    (("simulate", "--gust", "1cos:amp=1"), "--gust: unknown key 'amp'"),
+    (("simulate", "--turbulence", "dryden:sigma=x"), "--turbulence: sigma must be a number"),
+    (("simulate", "--gust", "1cos:amplitude=1", "--integrator", "reference"), "--gust / --turbulence: need"),
+    (("gust", "--omegas", "1,x"), "--omegas: expected comma-separated"),
+    (("gust", "--speed", "40", "--modes", "2", "2"), "--speed: the linear wing is unstable at 40"),
+])
+def test_gust_options_are_refused_in_one_line(capsys, argv, message):
+    assert main(list(argv)) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
