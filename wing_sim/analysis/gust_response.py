@@ -9,9 +9,9 @@ RMS by the PSD method: sigma_y^2 = int_0^inf |G(i w)|^2 Phi_w(w) dw with the exa
 of `wing_sim.disturbances.turbulence`, integrated on a logarithmic grid (trapezoid in ln w) from
 omega_min_rad_s (default 1e-4: a very flexible wing responds quasi-statically to the long
 wavelengths, so much of the tip variance lies below 0.1 rad/s) to omega_max_rad_s, plus the
-quasi-static part below omega_min, |G(0)|^2 Phi_w(0) omega_min (both flat there). A third figure, independent of any frequency grid, is the stationary covariance
-of the wing augmented with the shaping filter (a Lyapunov equation), which holds for the filter's
-spectrum (exact for Dryden).
+quasi-static part below omega_min, |G(0)|^2 Phi_w(0) omega_min (both flat there). A third figure,
+independent of any frequency grid, is the stationary covariance of the wing augmented with the
+shaping filter (a Lyapunov equation), which holds for the filter's spectrum (exact for Dryden).
 """
 from __future__ import annotations
 
