@@ -21,6 +21,7 @@ COMMANDS = {
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
     "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram), over further keys with --vary",
     "flutter-map": "linear flutter speed over one or two wing-file keys or model options (--vary)",
+    "gust": "linear gust response: frequency response to w_g, RMS in turbulence (PSD method)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze, recover",
 }
