@@ -31,10 +31,13 @@ setup(
         "mcap",
         "mcap-ros2-support",
         "numba",
+        "tqdm",            # progress bars of the long offline runs (wing-sim)
+        "dask[distributed]",  # the study runner (wing_sim.studies): LocalCluster or an existing scheduler
+        "pyarrow",         # study tables in Parquet (also a dependency of rerun-sdk)
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a
     # sourced ROS install under colcon, so they are an extra rather than a hard requirement.
-    extras_require={"ros": ROS_REQUIREMENTS, "test": ["pytest"]},
+    extras_require={"ros": ROS_REQUIREMENTS, "test": ["pytest", "ruff"]},
     zip_safe=True,
     entry_points={
         "console_scripts": [

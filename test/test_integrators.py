@@ -11,8 +11,16 @@ import pytest
 from scipy.linalg import expm
 
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.integrators import (RK4, RK4_IMAG_AXIS_LIMIT, RK4_REAL_AXIS_LIMIT, AeroelasticRHS, integrate_reference,
-                                  rk4_amplification, rk4_stability_radius, stable_substeps)
+from wing_sim.dynamics.integrators import (
+    RK4,
+    RK4_IMAG_AXIS_LIMIT,
+    RK4_REAL_AXIS_LIMIT,
+    AeroelasticRHS,
+    integrate_reference,
+    rk4_amplification,
+    rk4_stability_radius,
+    stable_substeps,
+)
 from wing_sim.structure.nonlinear import total_energy
 
 
@@ -67,7 +75,7 @@ def test_fused_rhs_equals_the_model_derivative(hale):
         for U in (0.0, 17.0, 38.5):
             rhs.set_airspeed(U)
             x = rng.normal(size=model.n_states) * 0.4
-            u = rng.normal(size=3 * model.n_flaps) * 0.1
+            u = rng.normal(size=model.n_inputs) * 0.1
             ref = model.derivative(x, U, u)
             assert np.max(np.abs(rhs(x, u) - ref)) <= 1e-12 * np.max(np.abs(ref))
 

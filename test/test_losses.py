@@ -28,10 +28,10 @@ def test_stamp_gaps():
 
 
 def test_header_stamp_from_cdr_equals_the_message_stamp():
+    from rclpy.serialization import serialize_message
     from rosbags.typesys import Stores, get_typestore
 
     from wing_sim_msgs_py import conversions as cv
-    from rclpy.serialization import serialize_message
 
     store = get_typestore(Stores.ROS2_JAZZY)
     for msg in (cv.tip_state_msg(12.345678912, 0.1, 0.2, 0.3, 0.4), cv.clock_msg(7.000000001)):

@@ -16,7 +16,7 @@ root bending moment is +x; a nose-up root torsion moment is -y.
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 

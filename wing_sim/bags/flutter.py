@@ -10,10 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wing_sim_msgs_py import topics
-
 from wing_sim.analysis.flight_flutter import FlutterEstimate, flight_flutter
 from wing_sim.bags.losses import stamp_gaps
+from wing_sim_msgs_py import topics
 
 __all__ = ["RampRecord", "ramp_record", "bag_flutter", "plot_damping"]
 
@@ -32,9 +31,8 @@ class RampRecord:
 def ramp_record(bag) -> RampRecord:
     """The ramp of a bag (the last run if the stamps restart). Raises ValueError naming what is
     missing, or how many samples the stamps lack (the windows need every tick)."""
-    from wing_sim_msgs_py import conversions as cv
-
     from wing_sim.bags.tools import find_topic, read_messages
+    from wing_sim_msgs_py import conversions as cv
 
     names = {e: find_topic(bag, e) for e in (topics.TIP_STATE, topics.APPLIED_INPUTS)}
     for endpoint, name in names.items():
@@ -90,8 +88,9 @@ def plot_damping(est: FlutterEstimate, path, title: str = "", linear_flutter_spe
     if np.isfinite(est.flutter_speed_mps):
         grid = np.linspace(min(est.fit_airspeeds_mps), max(max(est.fit_airspeeds_mps), est.flutter_speed_mps), 50)
         ax_z.plot(grid, np.polyval(est.fit_coefficients, grid), "-", color="C1", label="fit")
-        ax_z.axvspan(est.flutter_speed_mps - 2 * est.flutter_speed_std_mps, est.flutter_speed_mps + 2 * est.flutter_speed_std_mps,
-                     color="C1", alpha=0.2, label=f"estimate {est.flutter_speed_mps:.2f} ± {2 * est.flutter_speed_std_mps:.2f} m/s (2σ)")
+        two_sigma = 2 * est.flutter_speed_std_mps
+        ax_z.axvspan(est.flutter_speed_mps - two_sigma, est.flutter_speed_mps + two_sigma, color="C1", alpha=0.2,
+                     label=f"estimate {est.flutter_speed_mps:.2f} ± {two_sigma:.2f} m/s (2σ)")
     if linear_flutter_speed_mps is not None:
         for ax in (ax_z, ax_f):
             ax.axvline(linear_flutter_speed_mps, color="k", ls="--", lw=0.8)

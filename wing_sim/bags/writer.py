@@ -15,11 +15,10 @@ graph and the recorder stores them), custom_data keys and header stamps are the 
 """
 from __future__ import annotations
 
-import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Callable, Sequence
 
 import numpy as np
 
@@ -209,7 +208,8 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         write = bag.write
         write(names[topics.TIP_STATE], topics.TIP_STATE.type, t_ns, layouts.tip_state(
             m, stamp, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
-        write(names[topics.MODAL_STATE], topics.MODAL_STATE.type, t_ns, layouts.modal_state(m, stamp, st.eta, st.eta_d, n_bending))
+        write(names[topics.MODAL_STATE], topics.MODAL_STATE.type, t_ns,
+              layouts.modal_state(m, stamp, st.eta, st.eta_d, n_bending))
         write(names[topics.TIP_POSE], topics.TIP_POSE.type, t_ns, layouts.tip_pose(
             m, stamp, span_m, st.tip_deflection_m, st.tip_twist_rad))
         write(names[topics.ROOT_LOADS], topics.ROOT_LOADS.type, t_ns, layouts.root_loads(

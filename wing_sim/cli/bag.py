@@ -72,9 +72,8 @@ def run(args) -> int:
 
 
 def _stamped_per_tick(summary) -> list[str]:
-    from wing_sim_msgs_py import topics
-
     from wing_sim.bags.tools import endpoint_for
+    from wing_sim_msgs_py import topics
 
     return [t.name for t in summary.topics if endpoint_for(t.name, t.type) in topics.PER_TICK_TOPICS]
 

@@ -9,10 +9,22 @@ schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
-from wing_sim.cli.common import add_marching_arguments, add_model_arguments, marching_limits, model_from_args, print_json
+from wing_sim.analysis.gust_response import response_peaks
+from wing_sim.cli.common import (
+    add_marching_arguments,
+    add_model_arguments,
+    check_writable,
+    many_modes,
+    marching_limits,
+    model_from_args,
+    print_json,
+    seconds_per_tick,
+    warn_if_heavy,
+)
 
 __all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
 
@@ -30,7 +42,29 @@ def parse_schedule(text: str, name: str):
             raise ValueError
     except ValueError:
         raise ValueError(f"{name}: expected a number or T0:V0,T1:V1,... with increasing times, got {text!r}") from None
-    return lambda t: float(np.interp(t, times, values))
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"{name}: values must be finite, got {text!r}")
+    schedule = lambda t: float(np.interp(t, times, values))
+    schedule.values = values   # the corner values (the schedule lies between them)
+    return schedule
+
+
+def _extremes(schedule) -> tuple[float, float]:
+    """Smallest and largest value a parse_schedule result takes."""
+    values = getattr(schedule, "values", None)
+    values = np.atleast_1d(schedule if values is None else values)
+    return float(values.min()), float(values.max())
+
+
+def _warn_saturated(model, flap, text: str) -> None:
+    """stderr warning when the --flap command exceeds a flap's deflection limit (it is saturated)."""
+    import sys
+
+    low, high = _extremes(flap)
+    for k, f in enumerate(model.model.flaps):
+        if max(abs(low), abs(high)) > f.limit_rad:
+            print(f"wing-sim simulate: warning: --flap {text} exceeds flap {k + 1}'s limit_rad +-{f.limit_rad:g} rad "
+                  f"({model.model.name}); the actuator saturates it there", file=sys.stderr)
 
 
 def add_arguments(parser) -> None:
@@ -47,6 +81,11 @@ def add_arguments(parser) -> None:
                         "(every tick, the node's topics; wing_sim.bags.writer); the run then steps like the node")
     parser.add_argument("--kick-times", metavar="T0,T1,..|START:STOP:STEP", default=None,
                         help="with --bag: kick (--kick m/s) at these simulated times, s, instead of once at 0")
+    parser.add_argument("--gust", action="append", default=[], metavar="1cos:amplitude=M/S,gradient=M,start=S",
+                        help="a 1-cos vertical gust (CS-25.341 shape; amplitude U_ds m/s, gradient H m, start s); "
+                             "repeatable")
+    parser.add_argument("--turbulence", metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
+                        help="continuous vertical turbulence (rms m/s, length scale m, noise seed)")
 
 
 def lco_summary(history, window_fraction: float = 0.25) -> dict:
@@ -57,6 +96,7 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
         return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
     deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
     twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
+    moment = analyze(history.time_s, history.root_bending_moment_nm, window_fraction=window_fraction)
     decayed = bool(twist.decayed and deflection.decayed)
     lco = None
     if history.valid and twist.is_lco and deflection.is_lco:
@@ -69,7 +109,8 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
     return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
             "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
             "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
+                    "root_bending_moment_nm": moment.rms},
             "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
             "frequency_hz": twist.frequency_hz}
 
@@ -154,7 +195,8 @@ def _run_bag(args, model, speed, flap_command, limits) -> tuple:
             "nonlinear_stiffness": not args.no_nonlinear_stiffness, "nonlinear_inertia": not args.no_nonlinear_inertia,
             "valid": out["valid"], "reason": out["reason"], "final_time_s": float(tip[-1, 0]) if len(tip) else 0.0,
             "speed_mps": float(speed(float(tip[-1, 0]) if len(tip) else 0.0)) if callable(speed) else float(speed),
-            "bag": {"path": str(args.bag), "counts": out["counts"], "real_time_factor": (float(tip[-1, 0]) / wall) if len(tip) else 0.0}}
+            "bag": {"path": str(args.bag), "counts": out["counts"],
+                    "real_time_factor": (float(tip[-1, 0]) / wall) if len(tip) else 0.0}}
     return view, info
 
 
@@ -168,19 +210,35 @@ def run(args) -> int:
         raise ValueError("--bag: the bag is the output; not with --output, --plot or --integrator reference")
     if args.output and not str(args.output).endswith((".csv", ".npz")):
         raise ValueError(f"--output: expected a .csv or .npz file name, got {args.output!r}")
+    check_writable(args.output, "--output")
     speed = parse_schedule(args.speed, "--speed")
     flap = parse_schedule(args.flap, "--flap")
-    if not callable(speed) and speed < 0:
-        raise ValueError(f"--speed: must be non-negative, got {speed}")
+    if _extremes(speed)[0] < 0:
+        raise ValueError(f"--speed: airspeeds must be non-negative, got {args.speed!r}")
+    if not (args.rtol > 0 and math.isfinite(args.rtol)):
+        raise ValueError(f"--rtol: must be a positive relative tolerance, got {args.rtol!r}")
     model = model_from_args(args, nonlinear_stiffness=not args.no_nonlinear_stiffness,
                             nonlinear_inertia=not args.no_nonlinear_inertia)
+    _warn_saturated(model, flap, args.flap)
+    if many_modes(args) and args.integrator == "fixed":
+        tick_s = seconds_per_tick(model, args, _extremes(speed)[1])
+        warn_if_heavy(args, tick_s * args.duration / args.dt, f"{args.duration:g} s of simulated time")
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    gusts = tuple(parse_gust(text) for text in args.gust)
+    turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
+    if (gusts or turbulence) and args.integrator != "fixed":
+        raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
+    if args.bag and (gusts or turbulence):
+        raise ValueError("--bag: not with --gust / --turbulence (the node has no gust input yet)")
     if args.bag:
         return _print_bag_run(args, model, *_run_bag(args, model, speed, flap_command, limits))
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
                        integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
-                       atol=1e-12, limits=limits, min_substeps=args.substeps)
+                       atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
     if args.output:
         history.save(args.output)
     summary = lco_summary(history, args.window)
@@ -190,7 +248,8 @@ def run(args) -> int:
               "integrator": args.integrator, "dt_s": args.dt, "substeps": info["substeps"],
               "h_lambda_max": info["h_lambda_max"], "nonlinear_stiffness": info["nonlinear_stiffness"],
               "nonlinear_inertia": info["nonlinear_inertia"], "kick_tip_velocity_mps": args.kick,
-              "wall_time_s": info["wall_time_s"]}
+              "wall_time_s": info["wall_time_s"], "peaks": response_peaks(history),
+              "gusts": [asdict(g) for g in gusts], "turbulence": asdict(turbulence) if turbulence else None}
     if args.plot:
         label = f"{model.model.name} {model.aero.name} P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s"
         plot_history(history, args.plot, label, args.window)
@@ -202,6 +261,9 @@ def run(args) -> int:
           f"{result['final_time_s']:.3f} s simulated in {info['wall_time_s']:.1f} s")
     if not history.valid:
         print(f"  stopped: {history.reason}")
+    if gusts or turbulence:
+        pk = result["peaks"]
+        print("  peaks: " + ", ".join(f"{name} {pk[name]['min']:.4g}..{pk[name]['max']:.4g}" for name in pk if pk[name]))
     if summary["window_s"] is not None:
         w = summary["window_s"]
         print(f"  settled window {w[0]:.2f}-{w[1]:.2f} s: growth ratio (twist) {summary['growth_ratio']['tip_twist']:.4f}")

@@ -35,16 +35,16 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping, Sequence
 from urllib.parse import quote
 
 import numpy as np
 
 __all__ = [
     "Sink", "parse_sink", "WingGeometry", "elastic_axis_points", "planform_mesh", "WingStream",
-    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd",
+    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", "check_save_path",
     "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
     "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
     "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
@@ -102,7 +102,7 @@ class Sink:
     web_port: int | None = None
     grpc_port: int | None = None
 
-    def numbered(self, segment: int) -> "Sink":
+    def numbered(self, segment: int) -> Sink:
         """This sink for the segment-th recording of a run: save:dir/name.rrd -> save:dir/name.N.rrd
         (segment 0 is the path itself; other kinds are returned unchanged)."""
         if self.kind != "save" or segment == 0:
@@ -192,8 +192,38 @@ def _set_parent_death_signal() -> None:  # runs in the child before exec (Linux)
         pass
 
 
+def _port_in_use(port: int) -> bool:
+    """Whether a TCP port on 127.0.0.1 cannot be bound (another process listens on it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # TIME_WAIT leftovers are not "in use"
+        try:
+            probe.bind(("127.0.0.1", int(port)))
+        except OSError:
+            return True
+    return False
+
+
+def check_save_path(path) -> Path:
+    """The .rrd path of a `save` sink, refused (ValueError, one line) when its directory does not
+    exist or is not writable, or the path is a directory: a recording never creates a directory tree."""
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"rerun: save directory {str(parent)!r} does not exist (it is not created; make it first)")
+    if target.is_dir():
+        raise ValueError(f"rerun: save path {str(target)!r} is a directory; give a file name such as run.rrd")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"rerun: save directory {str(parent)!r} is not writable")
+    return target
+
+
 def _start_server(web_port: int, grpc_port: int, memory_limit: str) -> subprocess.Popen:
-    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its gRPC port accepts connections."""
+    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its ports accept connections.
+    RuntimeError (one line) when a port is already taken or the child exits."""
+    for port, what in ((web_port, "web viewer"), (grpc_port, "gRPC")):
+        if _port_in_use(port):
+            raise RuntimeError(f"rerun: serve: the {what} port {port} on 127.0.0.1 is in use by another "
+                               "process; choose free ports with serve:WEB_PORT:GRPC_PORT")
     cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
            "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -202,14 +232,17 @@ def _start_server(web_port: int, grpc_port: int, memory_limit: str) -> subproces
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             err = proc.stderr.read().decode(errors="replace").strip().splitlines()[-3:]
-            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)}")
+            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)[-300:]}")
         for port in (grpc_port, web_port):
             try:
                 socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
             except OSError:
                 break
         else:
-            return proc
+            time.sleep(0.1)          # listening: make sure it is the child that listens, not someone else
+            if proc.poll() is None:
+                return proc
+            continue
         time.sleep(0.05)
     proc.kill()
     raise RuntimeError(f"rerun: the viewer server did not listen on 127.0.0.1:{grpc_port}/{web_port} within 15 s")
@@ -293,7 +326,7 @@ class WingGeometry:
 
     @classmethod
     def cantilever(cls, semi_span_m: float, semi_chord_m: float, elastic_axis_a: float,
-                   n_bending: int, n_torsion: int, n_stations: int = 41) -> "WingGeometry":
+                   n_bending: int, n_torsion: int, n_stations: int = 41) -> WingGeometry:
         """Uniform clamped-free wing with the model's beam mode shapes (wing_sim.structure.beam_modes)."""
         from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
@@ -304,7 +337,7 @@ class WingGeometry:
                    bending_shapes(s, semi_span_m, n_bending), torsion_shapes(s, semi_span_m, n_torsion))
 
     @classmethod
-    def from_model(cls, wing, n_bending: int = 1, n_torsion: int = 1, n_stations: int = 41) -> "WingGeometry":
+    def from_model(cls, wing, n_bending: int = 1, n_torsion: int = 1, n_stations: int = 41) -> WingGeometry:
         """From a wing_sim.wing.Wing (cantilever) or TypicalSection (a rigid unit-width section
         with eta = [h, theta])."""
         if hasattr(wing, "semi_span_m"):
@@ -404,8 +437,10 @@ class _Frames:
 
         n = len(self.times)
         index = [rr.TimeColumn(timeline, duration=np.asarray(self.times))]
-        surface = [*rr.Mesh3D.columns(vertex_positions=np.concatenate(self.vertices)).partition([len(v) for v in self.vertices]),
-                   *rr.Mesh3D.columns(triangle_indices=np.concatenate(self.triangles)).partition([len(f) for f in self.triangles]),
+        vertices = rr.Mesh3D.columns(vertex_positions=np.concatenate(self.vertices))
+        triangles = rr.Mesh3D.columns(triangle_indices=np.concatenate(self.triangles))
+        surface = [*vertices.partition([len(v) for v in self.vertices]),
+                   *triangles.partition([len(f) for f in self.triangles]),
                    *rr.Mesh3D.columns(albedo_factor=np.tile(SURFACE_ALBEDO, (n, 1)).astype(np.uint8))]
         axis = [*rr.LineStrips3D.columns(strips=self.axes).partition(np.ones(n, dtype=int)),
                 *rr.LineStrips3D.columns(radii=np.asarray(self.radii, dtype=np.float32),
@@ -484,7 +519,7 @@ class WingStream:
         batcher = rr.ChunkBatcherConfig(flush_tick=SAVE_FLUSH_S) if kind == "save" else None
         rec = rr.RecordingStream(application_id, recording_id=recording_id, batcher_config=batcher)
         if kind == "save":
-            Path(self.sink.path).parent.mkdir(parents=True, exist_ok=True)
+            check_save_path(self.sink.path)
             rec.save(self.sink.path, default_blueprint=blueprint, write_footer=False)
         elif kind == "connect":
             rec.connect_grpc(self.sink.url, default_blueprint=blueprint)
@@ -510,14 +545,15 @@ class WingStream:
         """The rerun.RecordingStream (None when the sink is off)."""
         return self._rec
 
-    def __enter__(self) -> "WingStream":
+    def __enter__(self) -> WingStream:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
 
     # -- per tick
-    def log_state(self, t_s: float, tip_deflection_m: float, tip_twist_rad: float, eta=None, *, airspeed_mps: float | None = None, flap_rad=None, root_shear_n: float | None = None,
+    def log_state(self, t_s: float, tip_deflection_m: float, tip_twist_rad: float, eta=None, *,
+                  airspeed_mps: float | None = None, flap_rad=None, root_shear_n: float | None = None,
                   root_bending_moment_nm: float | None = None, root_torsion_nm: float | None = None) -> None:
         """One tick at simulated time t_s (s): tip deflection (m) and twist (rad); modal amplitudes
         eta = [q (m), p (rad)]; inputs (m/s, rad); root loads (N, N m). Draws the 3D wing when
