@@ -1,0 +1,135 @@
+"""Bags straight from the model (wing_sim.bags.writer, `simulate --bag`) against what the node and
+the recorder write for the same inputs; the layouts built as rclpy and as rosbags messages agree."""
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from wing_sim_msgs_py import layouts, topics
+
+STATE = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
+
+
+def _same(a, b, path="msg"):
+    """Field-by-field equality of two rosbags-decoded messages (floats to 1e-12)."""
+    if hasattr(a, "__dataclass_fields__"):
+        for name in a.__dataclass_fields__:
+            _same(getattr(a, name), getattr(b, name), f"{path}.{name}")
+    elif isinstance(a, np.ndarray):
+        assert a.shape == b.shape, path
+        assert np.allclose(a, b, rtol=0, atol=1e-12), path
+    elif isinstance(a, list):
+        assert len(a) == len(b), path
+        for k, (x, y) in enumerate(zip(a, b)):
+            _same(x, y, f"{path}[{k}]")
+    elif isinstance(a, float):
+        assert a == pytest.approx(b, rel=0, abs=1e-12), path
+    else:
+        assert a == b, path
+
+
+@pytest.mark.parametrize("build", [
+    lambda m: layouts.tip_state(m, 1.25, 0.1, -0.02, 0.3, 0.04),
+    lambda m: layouts.modal_state(m, 2.5, np.arange(4.0), -np.arange(4.0), 2),
+    lambda m: layouts.tip_pose(m, 3.0, 16.0, 0.5, 0.1),
+    lambda m: layouts.root_loads(m, 3.0, 10.0, -20.0, 5.0),
+    lambda m: layouts.wing_shape(m, 0.05, np.linspace(0, 16, 5), np.linspace(0, 1, 5)),
+    lambda m: layouts.applied_inputs(m, 0.001, 30.0, 0.5, [0.01], [0.009], [0.1], 0.5),
+    lambda m: layouts.diagnostics(m, 1.0, 1, "running", {"a": 1.5, "b": True, "c": 3}),
+    lambda m: layouts.clock(m, 7.5),
+    lambda m: layouts.airspeed(m, 31.0),
+    lambda m: layouts.control_surfaces(m, [0.1, -0.2]),
+    lambda m: layouts.recorder_progress(m, "/r", 4.0),
+])
+def test_one_layout_two_libraries_same_message(build):
+    """Each layout built as an rclpy message (serialized by rclpy) and as a rosbags message
+    (serialized by rosbags) decodes to the same message."""
+    from rclpy.serialization import serialize_message
+
+    from wing_sim.bags.writer import rosbags_messages
+    from wing_sim_msgs_py import conversions as cv
+
+    m = rosbags_messages()
+    ours = build(m)
+    theirs = build(cv._RCLPY)
+    type_name = next(t for name, t in layouts.TYPES.items() if type(theirs).__name__ == name)
+    store = m.store
+    a = store.deserialize_cdr(bytes(store.serialize_cdr(ours, type_name)), type_name)
+    b = store.deserialize_cdr(serialize_message(theirs), type_name)
+    _same(a, b)
+
+
+_DRIVER = """
+import sys, time, rclpy
+from sensor_msgs.msg import JointState
+from std_srvs.srv import SetBool, Trigger
+from wing_sim_msgs_py import topics
+rclpy.init()
+n = rclpy.create_node('bag_writer_test_driver')
+latest = [0.0]
+n.create_subscription(JointState, topics.fully_qualified(topics.TIP_STATE),
+                      lambda m: latest.__setitem__(0, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), 10)
+pause = n.create_client(SetBool, topics.fully_qualified(topics.PAUSE))
+kick = n.create_client(Trigger, topics.fully_qualified(topics.KICK))
+end = time.monotonic() + 60
+while not (pause.service_is_ready() and kick.service_is_ready()
+           and n.count_subscribers(topics.fully_qualified(topics.TIP_STATE)) >= 2
+           and n.count_publishers(topics.fully_qualified(topics.RECORDER_PROGRESS)) >= 1):
+    rclpy.spin_once(n, timeout_sec=0.05)
+    assert time.monotonic() < end, 'node/recorder not up'
+time.sleep(0.5)
+rclpy.spin_until_future_complete(n, kick.call_async(Trigger.Request()), timeout_sec=10)
+rclpy.spin_until_future_complete(n, pause.call_async(SetBool.Request(data=False)), timeout_sec=10)
+end = time.monotonic() + 120
+while latest[0] < float(sys.argv[1]) and time.monotonic() < end:   # simulated seconds
+    rclpy.spin_once(n, timeout_sec=0.05)
+rclpy.spin_until_future_complete(n, pause.call_async(SetBool.Request(data=True)), timeout_sec=10)
+print('paused', flush=True)
+"""
+
+
+def test_simulate_bag_equals_node_and_recorder(tmp_path, spawn_python):
+    """The node at real_time_factor 0 (30 m/s, kicked before its first tick, recorded by
+    wing_sim_recorder) and run_to_bag with the same inputs: same state and shape topics, types and
+    counts, every decoded value equal to 1e-12, and the node's bag holds every tick."""
+    from wing_sim.bags.losses import bag_stamp_gaps
+    from wing_sim.bags.tools import read_messages, summarize
+    from wing_sim.bags.writer import RunInputs, run_to_bag
+    from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, build_simulator
+
+    node_bag, model_bag = tmp_path / "node", tmp_path / "model"
+    recorder = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(node_bag)])
+    node = spawn_python(["-m", "wing_sim.ros.node", "--ros-args", "-p", "initial_airspeed:=30.0",
+                         "-p", "real_time_factor:=0.0", "-p", "start_paused:=true"])
+    driver = spawn_python(["-c", _DRIVER, "2.0"])
+    assert driver.wait(240) == 0, driver.read_output()
+    time.sleep(1.0)
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(30) == 0, recorder.read_output()
+    node.send_signal(signal.SIGINT)
+    node.wait(20)
+
+    node_summary = {t.name: t for t in summarize(node_bag).topics}
+    tip = topics.fully_qualified(topics.TIP_STATE)
+    n_ticks = node_summary[tip].count
+    assert n_ticks >= 2000
+    assert bag_stamp_gaps(node_bag, [tip])[tip].missing == 0
+    sim = build_simulator({**PARAMETER_DEFAULTS, "initial_airspeed": 30.0})
+    run_to_bag(model_bag, sim, n_ticks * sim.dt_s, RunInputs(lambda t: 30.0, kicks=((0.0, 0.5),)),
+               parameters={"wing": "hale"})
+    model_summary = {t.name: t for t in summarize(model_bag).topics}
+    compared = [topics.fully_qualified(e) for e in STATE + (topics.WING_SHAPE,)]
+    for name in compared:
+        assert (model_summary[name].type, model_summary[name].count) == (node_summary[name].type, node_summary[name].count), name
+    for name in compared:
+        ours = [msg for _, _, _, msg in read_messages(model_bag, [name])]
+        theirs = [msg for _, _, _, msg in read_messages(node_bag, [name])]
+        for a, b in zip(ours, theirs):
+            _same(a, b, name)
+    first = next(msg for _, _, _, msg in read_messages(node_bag, [topics.fully_qualified(topics.APPLIED_INPUTS)]))
+    assert list(first.position)[-1] == 0.5          # the kick went into the first tick on both sides
+    print(f"simulate --bag vs node + recorder: {n_ticks} ticks, {len(compared)} topics equal to 1e-12; "
+          f"node bag topics {sorted(node_summary)}; model bag topics {sorted(model_summary)}")
