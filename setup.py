@@ -14,12 +14,18 @@ setup(
     python_requires=">=3.10",
     # wing_sim, wing_sim.aero, wing_sim.cli and wing_sim_msgs_py (found, so a sub-package
     # that does not exist yet does not break the install).
-    packages=find_packages(include=["wing_sim", "wing_sim.*", "wing_sim_msgs_py", "wing_sim_msgs_py.*"]),
+    packages=find_packages(include=["wing_sim", "wing_sim.*", "wing_sim_msgs_py", "wing_sim_msgs_py.*"])
+    + ["wing_sim.config"],
+    # config/ (the node's parameter file, the preset wings) as package data of wing_sim.config, found
+    # through importlib.resources in any install (wing_sim/presets.py), and as ROS share/ data files
+    package_dir={"wing_sim.config": "config"},
+    package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/config/wings", sorted(glob("config/wings/*.yaml"))),
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=[
         "numpy",

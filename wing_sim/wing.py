@@ -15,20 +15,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wing_sim.bounded_yaml import YamlLimitError, load_bounded
+from wing_sim.presets import wings_dir
 
 __all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "wing_from_dict", "preset_path", "PRESETS_DIR",
            "PHYSICAL_RANGES", "MAX_FLAPS", "MAX_FIRST_BENDING_RAD_S", "MAX_FIRST_TORSION_RAD_S", "MIN_SPAN_PER_CHORD"]
 
-def _presets_dir() -> Path:
-    """config/wings of the source tree, or share/wing_sim/config/wings of an installed package."""
-    import sys
-
-    candidates = [Path(__file__).resolve().parent.parent / "config" / "wings",
-                  Path(sys.prefix) / "share" / "wing_sim" / "config" / "wings"]
-    return next((c for c in candidates if c.is_dir()), candidates[0])
-
-
-PRESETS_DIR = _presets_dir()
+PRESETS_DIR = wings_dir()   # config/wings of a checkout or the installed package data (wing_sim.config)
 
 
 class WingFileError(ValueError):
