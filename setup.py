@@ -17,7 +17,7 @@ setup(
     packages=find_packages(include=["wing_sim", "wing_sim.*", "wing_sim_msgs_py", "wing_sim_msgs_py.*"])
     + ["wing_sim.config"],
     # config/ (the node's parameter file, the preset wings) as package data of wing_sim.config, found
-    # through importlib.resources in any install (wing_sim/presets.py), and as ROS share/ data files
+    # through the import system in any install (wing_sim/presets.py), and as ROS share/ data files
     package_dir={"wing_sim.config": "config"},
     package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml"]},
     data_files=[

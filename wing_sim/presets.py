@@ -2,7 +2,7 @@
 
 The repository keeps them in config/ (config/wing_sim.yaml, config/wings/*.yaml). setup.py ships
 that folder twice: as package data of the virtual package `wing_sim.config` (so a plain
-`pip install .`, editable or not, and a colcon build find it through importlib.resources), and as
+`pip install .`, editable or not, and a colcon build find it through the import system), and as
 ROS data files under share/wing_sim/config (where `ros2 launch` users look for parameter files).
 The lookup order: the source tree next to this package (a checkout, PYTHONPATH=.), the package data,
 then share/wing_sim/config of the ament index (colcon) and of sys.prefix.
@@ -21,14 +21,13 @@ _DATA_PACKAGE = "wing_sim.config"    # setup.py: package_dir maps it to config/
 
 def _candidates() -> list[Path]:
     found = [Path(__file__).resolve().parent.parent / "config"]
-    try:
-        from importlib.resources import files
+    from importlib.util import find_spec
 
-        resource = files(_DATA_PACKAGE)
-        if isinstance(resource, Path) or hasattr(resource, "joinpath"):
-            found.append(Path(str(resource)))
-    except (ModuleNotFoundError, TypeError):
-        pass
+    try:   # a namespace package (no __init__.py): its folders are its search locations
+        spec = find_spec(_DATA_PACKAGE)
+    except ModuleNotFoundError:
+        spec = None
+    found += [Path(p) for p in (spec.submodule_search_locations or [])] if spec is not None else []
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if prefix:
             found.append(Path(prefix) / "share" / _PACKAGE / "config")

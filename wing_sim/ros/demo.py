@@ -3,11 +3,14 @@ the flutter speed, recorded, with a short summary.
 
 What runs (a small ROS graph of three processes plus this driver):
 - `wing_sim_node` with config/wing_sim.yaml, real_time_factor 0 (as fast as the machine allows),
-  started paused, writing a rerun recording (out/demo/wing_sim.rrd) when rerun_stream is available;
-- `wing_sim_recorder` writing the rosbag2 bag out/demo/bag (MCAP) when the recorder is available;
-- this driver node: once the recorder is subscribed it resumes the node, then follows the simulated
-  time (stamps of ~/applied_inputs) and publishes the airspeed schedule on ~/airspeed and calls
-  ~/kick at the kick times.
+  started paused, publishing /clock (publish_clock), writing a rerun recording
+  (out/demo/wing_sim.rrd) when rerun_stream is available;
+- `wing_sim_recorder --use-sim-time` writing the rosbag2 bag out/demo/bag (MCAP): its message times
+  are the simulated time of /clock, like the message headers;
+- this driver node (use_sim_time true): once the recorder is subscribed it resumes the node, then
+  follows the simulated time (stamps of ~/tip_state) and publishes the airspeed schedule on
+  ~/airspeed and calls ~/kick at the kick times.
+Every clock of the demo is thus the simulated one (docs/ros_interface.md, "Simulated time").
 
 Schedule (simulated time): 25 m/s until 5 s, linear ramp to 36 m/s at 40 s, hold to the end
 (60 s by default); a 0.2 m/s tip-velocity kick every 2 s until the hold starts, so that each kick
@@ -33,6 +36,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from wing_sim.presets import params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -111,12 +116,14 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     every_s = 2.0
     kicks = kick_times(1.0, every_s, schedule.t1)
     out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = out_dir.resolve()
     bag_dir, rrd_path = out_dir / "bag", out_dir / "wing_sim.rrd"
     if bag_dir.exists():
         shutil.rmtree(bag_dir)
     rrd_path.unlink(missing_ok=True)
     env = _child_env()
-    node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(ROOT / "config" / "wing_sim.yaml"),
+    node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(params_file()),
+                "-p", "publish_clock:=true",
                 "-p", f"real_time_factor:={float(real_time_factor)}", "-p", f"initial_airspeed:={schedule(0.0)}",
                 "-p", "start_paused:=true", "-p", "diagnostics_rate_hz:=2.0"]
     if rerun:
@@ -124,7 +131,9 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     fq = lambda e: topics.fully_qualified(e)
 
     rclpy.init()
-    driver = rclpy.create_node("wing_sim_demo")
+    from rclpy.parameter import Parameter
+
+    driver = rclpy.create_node("wing_sim_demo", parameter_overrides=[Parameter("use_sim_time", value=True)])
     airspeed_pub = driver.create_publisher(Float64, fq(topics.AIRSPEED), qos.profile(topics.AIRSPEED))
     kick = driver.create_client(Trigger, fq(topics.KICK))
     pause = driver.create_client(SetBool, fq(topics.PAUSE))
@@ -151,10 +160,10 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     result: dict = {}
     try:
         print(f"demo: starting wing_sim_node (real_time_factor {real_time_factor}, paused until everyone is connected)")
-        procs["node"] = subprocess.Popen(node_cmd, env=env, cwd=str(ROOT))
+        procs["node"] = subprocess.Popen(node_cmd, env=env)
         if record:
-            procs["recorder"] = subprocess.Popen([sys.executable, "-m", "wing_sim.ros.recorder", "-o", str(bag_dir)],
-                                                 env=env, cwd=str(ROOT))
+            procs["recorder"] = subprocess.Popen([sys.executable, "-m", "wing_sim.ros.recorder", "-o", str(bag_dir),
+                                                  "--use-sim-time"], env=env)
         subscribers = 2 if record else 1
         deadline = time.monotonic() + 60.0
         while not (pause.service_is_ready() and kick.service_is_ready()
@@ -293,7 +302,12 @@ def print_summary(result: dict) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="wing_sim_demo", description=__doc__.split("\n")[0])
+    from wing_sim import package_version
+
+    description, _, details = __doc__.partition("\n\n")
+    parser = argparse.ArgumentParser(prog="wing_sim_demo", description=" ".join(description.split()), epilog=details,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
     parser.add_argument("--real-time-factor", type=float, default=0.0, help="0 = as fast as possible (default)")
     parser.add_argument("--out", default="out/demo", help="output folder (default out/demo)")

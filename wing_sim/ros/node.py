@@ -268,8 +268,17 @@ class WingSimNode(Node):
             response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
             return response
         self._kick_pending = float(self._values["kick_tip_velocity"])
-        response.success, response.message = True, f"tip-velocity kick of {self._kick_pending} m/s at the next tick"
+        response.success = True
+        response.message = f"tip-velocity kick of {self._kick_pending} m/s at the next tick; {self._airspeed_status()}"
         return response
+
+    def _airspeed_status(self) -> str:
+        """The airspeed now, and whether (and how long) it is still slewing toward the command."""
+        now, target, rate = self._airspeed, self._airspeed_target, self._values["airspeed_slew_rate"]
+        if abs(target - now) < 1e-9 or rate <= 0:
+            return f"airspeed {now:.2f} m/s"
+        return (f"airspeed {now:.2f} m/s, still slewing to {target:.2f} m/s at {rate:g} m/s^2 "
+                f"({abs(target - now) / rate:.1f} s of simulated time to go)")
 
     # ------------------------------------------------------------------ stepping
     def tick(self) -> bool:
@@ -461,7 +470,11 @@ class WingSimNode(Node):
 
 def run_node(args=None) -> int:
     """Run the node until SIGINT/SIGTERM; returns the exit code (2: refused parameters or wing)."""
-    rclpy.init(args=sys.argv if args is None else args)
+    try:
+        rclpy.init(args=sys.argv if args is None else args)
+    except Exception as exc:  # rcl refused the ROS arguments (e.g. a parameter file it cannot parse)
+        print(f"wing_sim_node: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
     node = None
     try:
         node = WingSimNode()
@@ -480,17 +493,66 @@ def run_node(args=None) -> int:
         rclpy.try_shutdown()
 
 
+def _usage() -> str:
+    """`wing_sim_node --help`: the command line and every parameter with its default and description."""
+    from wing_sim.presets import params_file
+
+    lines = ["usage: wing_sim_node [-h] [--version] [--ros-args [--params-file FILE] [-p NAME:=VALUE ...]]", "",
+             "The wing_sim ROS 2 node: the aeroelastic model stepped at rate_hz, in real time or as fast as",
+             "possible (docs/ros_interface.md). Runs until SIGINT/SIGTERM. ROS_DOMAIN_ID chooses the domain.", "",
+             "options:", "  -h, --help     show this message and exit", "  --version      show the version and exit",
+             "  --ros-args     ROS arguments, e.g. --params-file FILE, -p rate_hz:=500, -r __ns:=/wing1", "",
+             f"default parameter file: {params_file()}", "", "parameters (-p NAME:=VALUE):"]
+    for name, (default, text, kind, _) in PARAMETER_TABLE.items():
+        change = {"rebuild": "runtime change rebuilds the model", "startup": "start-up only", "live": "live"}[kind]
+        lines.append(f"  {name:<22} {default!r:<12} {text} ({change})")
+    return "\n".join(lines)
+
+
+def _command_line(argv: list[str]) -> int | None:
+    """Handle what comes before --ros-args: --help, --version (exit 0), anything else (exit 2), and a
+    --params-file that cannot be read (one line, exit 2, before rcl parses it). None: start the node."""
+    from wing_sim import package_version
+
+    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    own = argv[1:ros_start]
+    if any(a in ("-h", "--help") for a in own):
+        print(_usage())
+        return 0
+    if "--version" in own:
+        print(f"wing_sim_node {package_version()}")
+        return 0
+    if own:
+        print(f"wing_sim_node: error: unrecognized arguments: {' '.join(own)} (ROS arguments go after --ros-args; "
+              "see --help)", file=sys.stderr)
+        return 2
+    ros = argv[ros_start:]
+    for i, arg in enumerate(ros):
+        if arg == "--params-file":
+            path = ros[i + 1] if i + 1 < len(ros) else None
+            if path is None or not os.path.isfile(path) or not os.access(path, os.R_OK):
+                print(f"wing_sim_node: error: --params-file {path or '(missing file name)'}: "
+                      f"{'no such file' if path and not os.path.exists(path) else 'not a readable file'}",
+                      file=sys.stderr)
+                return 2
+    return None
+
+
 def main(args=None) -> int:
     """Entry point of `wing_sim_node` (ROS arguments: --ros-args --params-file config/wing_sim.yaml).
 
     After the node, its publishers and the ROS context are shut down, the process ends with
     os._exit: the interpreter's own teardown of the numerical and DDS libraries takes 0.3-1 s on
     this machine and would break the 1 s stop budget; nothing of ours is left to flush by then."""
-    code = run_node(args)
+    argv = list(sys.argv if args is None else args)
+    code = _command_line(argv)
+    if code is not None:
+        return code
+    code = run_node(argv)
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
+from wing_sim import package_version
 from wing_sim_msgs_py import topics
 
 __all__ = ["TopicSpec", "resolve_topics", "BagWriter", "WriterStats", "record", "main"]
@@ -410,6 +411,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="stop after S wall-clock seconds (default: until SIGINT/SIGTERM)")
     parser.add_argument("--list", action="store_true", help="print the recordable topics and exit")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     return parser
 
 
