@@ -291,6 +291,29 @@ def test_errors_name_the_problem(tmp_path, capsys):
     assert code == 2 and "no metadata.yaml" in err and "recover" in err
 
 
+def test_recover_refuses_a_file_that_is_no_mcap_and_leaves_nothing(tmp_path, capsys):
+    garbage = tmp_path / "garbage.mcap"
+    garbage.write_bytes(bytes(range(256)) * 2)
+    code, out, err = _cli(capsys, "recover", str(garbage), "-o", str(tmp_path / "out"))
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1
+    assert "is not an MCAP file" in err and not (tmp_path / "out").exists()
+    empty = tmp_path / "empty.mcap"
+    empty.write_bytes(b"\x89MCAP0\r\n")                        # magic, then nothing complete
+    code, _, err = _cli(capsys, "recover", str(empty), "-o", str(tmp_path / "out"))
+    assert code == 2 and "no complete message" in err and not (tmp_path / "out").exists()
+
+
+def test_a_damaged_mcap_with_its_metadata_points_to_recover(bag, tmp_path, capsys):
+    damaged = tmp_path / "cut"
+    shutil.copytree(bag, damaged)
+    data = (damaged / "lco_run.mcap").read_bytes()
+    (damaged / "lco_run.mcap").write_bytes(data[: len(data) // 2])
+    for action in ("info", "analyze", "csv"):
+        code, _, err = _cli(capsys, action, str(damaged))
+        assert code == 2 and len(err.strip().splitlines()) == 1, err
+        assert "cannot be read" in err and f"`wing-sim bag recover {damaged}`" in err
+
+
 def test_errors_on_a_recorded_bag(bag, tmp_path, capsys):
     code, _, err = _cli(capsys, "csv", str(bag), "-o", str(tmp_path), "--topics", "/nope")
     assert code == 2 and "'/nope' is not in the bag" in err

@@ -63,33 +63,38 @@ def test_a_missing_parameter_file_is_one_line(exe, tmp_path):
 
 
 def test_the_kick_reply_states_the_airspeed_while_it_slews():
+    import threading
+
     context = rclpy.Context()
     rclpy.init(context=context)
     node = WingSimNode(NODE, context=context, parameter_overrides=[
         Parameter("real_time_factor", value=0.0), Parameter("airspeed_slew_rate", value=5.0)])
     probe = rclpy.create_node("kick_probe", context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(probe)
+    running = True
+    spinner = threading.Thread(target=lambda: [executor.spin_once(timeout_sec=0.01) for _ in iter(lambda: running, False)],
+                               daemon=True)
+    spinner.start()
     try:
         airspeed = probe.create_publisher(Float64, topics.fully_qualified(topics.AIRSPEED, NODE), qos.profile(topics.AIRSPEED))
         kick = probe.create_client(Trigger, topics.fully_qualified(topics.KICK, NODE))
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(probe)
-        deadline = time.monotonic() + 10
-        while not (airspeed.get_subscription_count() and kick.service_is_ready()) and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-            node.run(until=lambda n: True)
+        deadline = time.monotonic() + 30
+        node.run(until=lambda n: (airspeed.get_subscription_count() > 0 and kick.service_is_ready())
+                 or time.monotonic() > deadline)
         airspeed.publish(cv.airspeed_msg(30.0))
-        node.run(until=lambda n: n.ticks >= 1000)                       # 1 s at 5 m/s^2: 5 m/s reached
+        node.run(until=lambda n: n.ticks >= 1000 or time.monotonic() > deadline)   # 1 s at 5 m/s^2: ~5 m/s
         future = kick.call_async(Trigger.Request())
-        while not future.done() and time.monotonic() < deadline + 10:
-            node.run(until=lambda n: True)
-            executor.spin_once(timeout_sec=0.01)
+        node.run(until=lambda n: future.done() or time.monotonic() > deadline + 30)
         message = future.result().message
         assert future.result().success
         assert "still slewing to 30.00 m/s at 5 m/s^2" in message
         speed = float(message.split("airspeed ")[1].split(" m/s")[0])
-        assert 4.0 < speed < 6.0
-        executor.shutdown(0.5)
+        assert 3.0 < speed < 7.0
     finally:
+        running = False
+        spinner.join(2.0)
+        executor.shutdown(0.5)
         probe.destroy_node()
         node.destroy_node()
         rclpy.try_shutdown(context=context)

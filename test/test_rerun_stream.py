@@ -349,3 +349,17 @@ def test_connect_reaches_a_running_server(tmp_path):
         server.wait(10)
     _, values = _scalars(saved, rs.TIP_DEFLECTION)
     assert values[:, 0].tolist() == [0.1 * i for i in range(100)]
+
+
+def test_saving_does_not_print_the_footer_warning(tmp_path):
+    """The file gets its footer on close, so rerun's write_footer=false warning is silenced (issue 17)."""
+    import subprocess
+    import sys
+
+    code = ("from wing_sim.viz import rerun_stream as rs\nfrom wing_sim.wing import load_wing\n"
+            f"s = rs.open_sink(rs.parse_sink('save:{tmp_path / 'run.rrd'}'), wing=load_wing('hale'), n_bending=2, n_torsion=2)\n"
+            "s.close(wait=True)\nprint(s.finished)\n")
+    env = {k: v for k, v in __import__("os").environ.items() if k != "RUST_LOG"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert out.returncode == 0 and "bytes" in out.stdout
+    assert "write_footer" not in out.stderr and "manifest" not in out.stderr

@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import struct
 from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -43,6 +44,21 @@ def _bag_dir(path) -> Path:
         hint = " (an interrupted recording? try `wing-sim bag recover`)" if any(path.glob("*.mcap")) else ""
         raise ValueError(f"bag: {path} has no metadata.yaml{hint}")
     return path
+
+
+@contextmanager
+def _reader(path: Path):
+    """rosbags' Reader on a bag directory; a file it cannot read (a recorder killed before it closed
+    the MCAP file, a truncated copy) becomes one ValueError that points to `wing-sim bag recover`."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+
+    try:
+        with Reader(path) as reader:
+            yield reader
+    except ReaderError as exc:
+        raise ValueError(f"bag: {path} cannot be read ({exc}); if its recording was interrupted, "
+                         f"`wing-sim bag recover {path}` rebuilds a complete bag from what it holds") from None
 
 
 def _typestore():
@@ -122,10 +138,8 @@ class BagSummary:
 
 def summarize(bag) -> BagSummary:
     """Summary of a bag from its index and one pass over the message times (payloads not decoded)."""
-    from rosbags.rosbag2 import Reader
-
     path = _bag_dir(bag)
-    with Reader(path) as reader:
+    with _reader(path) as reader:
         first: dict[str, int] = {}
         last: dict[str, int] = {}
         for conn, t_ns, _ in reader.messages():
@@ -149,11 +163,9 @@ def summarize(bag) -> BagSummary:
 
 def read_messages(bag, topic_names: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, object]]:
     """(topic, type, bag time ns, message) in bag-time order, deserialized by rosbags (Jazzy types)."""
-    from rosbags.rosbag2 import Reader
-
     store = _typestore()
     wanted = None if topic_names is None else set(topic_names)
-    with Reader(_bag_dir(bag)) as reader:
+    with _reader(_bag_dir(bag)) as reader:
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         if wanted is not None and not conns and wanted:
             known = sorted({c.topic for c in reader.connections})
@@ -475,6 +487,9 @@ class RecoveryReport:
                 "bytes_recovered": self.bytes_recovered, "file_size": self.file_size, "stopped_by": self.stopped_by}
 
 
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
 class _CountingFile:
     """Read-only file wrapper that knows how far the last completely parsed record reached."""
 
@@ -512,6 +527,10 @@ def recover_bag(path, output=None) -> RecoveryReport:
     out = Path(output) if output is not None else bag_dir.with_name(bag_dir.name + "_recovered")
     if out.exists():
         raise ValueError(f"output: {out} exists already")
+    with src_file.open("rb") as fh:
+        if fh.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
+            raise ValueError(f"bag: {src_file} is not an MCAP file (it does not start with the MCAP magic); "
+                             "nothing to recover")
     store = _typestore()
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
@@ -544,4 +563,10 @@ def recover_bag(path, output=None) -> RecoveryReport:
         except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:  # struct: a record cut short
             stopped_by = f"{type(exc).__name__}: {exc}"
         writer.set_custom_data("wing_sim.recovered_from", str(src_file))
+    if not counts:
+        import shutil
+
+        shutil.rmtree(out, ignore_errors=True)
+        raise ValueError(f"bag: no complete message in {src_file}; nothing recovered"
+                         + (f" (reading stopped at: {stopped_by})" if stopped_by else ""))
     return RecoveryReport(str(src_file), str(out), counts, good, src_file.stat().st_size, stopped_by)

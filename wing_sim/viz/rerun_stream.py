@@ -50,6 +50,23 @@ __all__ = [
     "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
 ]
 
+# A `save:` sink is written with write_footer=False and gets its footer on close (finish_rrd), so the
+# rerun SDK's warning that the stream "will not contain a manifest" does not apply to our files.
+# Its Rust logger reads RUST_LOG once, when rerun is first imported (always after this module's
+# import in wing_sim): only that one target is lowered to errors; every other warning still shows.
+_FOOTER_WARNING_TARGET = "re_log_encoding::rrd::file_sink"
+
+
+def _quiet_footer_warning(env=os.environ) -> None:
+    """Add `re_log_encoding::rrd::file_sink=error` to RUST_LOG (default level warn) unless the user
+    set that target already."""
+    current = env.get("RUST_LOG", "")
+    if _FOOTER_WARNING_TARGET not in current:
+        env["RUST_LOG"] = ",".join(filter(None, [current or "warn", f"{_FOOTER_WARNING_TARGET}=error"]))
+
+
+_quiet_footer_warning()
+
 SIM_TIME = "sim_time"
 AIRSPEED_TIMELINE = "airspeed"
 WING = "/wing"
