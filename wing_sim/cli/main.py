@@ -1,4 +1,4 @@
-"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, lift, bag).
+"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, flutter-map, lift, bag).
 
 Each subcommand lives in wing_sim/cli/<name>.py with `add_arguments(parser)` and `run(args) -> int`.
 Errors (bad wing files, bad options) print one line `wing-sim: error: ...` and exit non-zero.
@@ -19,7 +19,9 @@ COMMANDS = {
     "flutter": "linear flutter analysis: eigen sweep, flutter and divergence speeds, V-g/V-omega",
     "linearize": "export the linear state space x' = A x + B u, y = C x at an airspeed (.npz)",
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
-    "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram)",
+    "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram), over further keys with --vary",
+    "flutter-map": "linear flutter speed over one or two wing-file keys or model options (--vary)",
+    "gust": "linear gust response: frequency response to w_g, RMS in turbulence (PSD method)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze, recover",
 }
@@ -35,9 +37,9 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
     modules = {}
     for name, help_text in COMMANDS.items():
         try:
-            module = importlib.import_module(f"wing_sim.cli.{name}")
+            module = importlib.import_module(f"wing_sim.cli.{name.replace('-', '_')}")
         except ModuleNotFoundError as exc:
-            if exc.name != f"wing_sim.cli.{name}":
+            if exc.name != f"wing_sim.cli.{name.replace('-', '_')}":
                 raise
             continue  # not built yet
         modules[name] = module
@@ -70,9 +72,13 @@ _OPTION_NAMES = {"airspeed_mps": "--speed", "sample_dt_s": "--sample-dt", "dt_s"
 
 def as_options(message: str) -> str:
     """An error message of the library with its argument names replaced by the CLI's options: a
-    leading 'name:' always, a name with an underscore anywhere (plain words like 'states' only lead)."""
+    leading 'name:' always, a name with an underscore anywhere (plain words like 'states' only lead).
+    A message that starts with an option is worded for the command line already (--vary names wing-file
+    keys and model options as the user wrote them) and is left as it is."""
     import re
 
+    if message.startswith("--"):
+        return message
     head, sep, rest = message.partition(":")
     if sep and head.strip() in _OPTION_NAMES:
         message = _OPTION_NAMES[head.strip()] + sep + rest
