@@ -267,3 +267,22 @@ def test_batched_run_is_held_where_tick_by_tick_is():
     # tick by tick stops at the first invalid tick; the batched run at the sample (5 ticks) holding it
     assert 0.0 <= batched.time_s[-1] - sim.time_s < 0.005 + 1e-12
     assert abs(batched.tip_twist_rad[-1]) > sim.limits.max_tip_twist_rad
+
+
+def test_warm_up_changes_neither_the_state_nor_later_steps(hale):
+    """Simulator.warm_up (called by the node before its real-time loop) is a zero-length step on a
+    copy: bit-identical results to a simulator that was not warmed."""
+    model = build_model(hale, 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True)
+    warmed, cold = Simulator(model), Simulator(model)
+    for sim in (warmed, cold):
+        sim.kick(0.5)
+        sim.step(36.0, [0.0])
+    before = warmed.x.copy()
+    warmed.warm_up()
+    np.testing.assert_array_equal(warmed.x, before)
+    assert warmed.ticks == cold.ticks == 1
+    for k in range(300):
+        flap = [0.02 * math.sin(0.05 * k)]
+        warmed.step(36.0 + 0.01 * k, flap)
+        cold.step(36.0 + 0.01 * k, flap)
+    np.testing.assert_array_equal(warmed.x, cold.x)

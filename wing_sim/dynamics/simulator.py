@@ -265,6 +265,14 @@ class Simulator:
         self.ticks += 1
         return self._check_validity()
 
+    def warm_up(self) -> None:
+        """Load the compiled step before a real-time loop starts: one zero-length FastRHS step on a
+        copy of the state. numba loads (or compiles) its machine code at the first call of a process
+        (~0.5 s, and ~57 000 Python objects that live on); after that this costs ~20 us. The state,
+        time and later results are unchanged (the operands are formed again for the next airspeed)."""
+        k = self.stability.substeps
+        self._fast.step(self.x.copy(), self.airspeed_mps, np.zeros((3 * k, self._fast.n_inputs)), 0.0, k)
+
     def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
         """n_ticks steps at a constant airspeed and flap command, in one compiled call where possible.
 

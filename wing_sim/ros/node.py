@@ -35,6 +35,7 @@ from std_srvs.srv import SetBool, Trigger
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
+from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
 from wing_sim.realtime.parameters import (AERO_MODELS, PARAMETER_TABLE, REBUILD_PARAMETERS, build_simulator,
@@ -78,6 +79,8 @@ class WingSimNode(Node):
         self.timing = TimingLog() if record_timing else None
         self._step_stats = RingStats()
         self._lag_stats = RingStats()
+        self._collector = RealtimeCollector()
+        self.gc_pauses = GcPauses()                   # collections during run(), per diagnostics window
         self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
         self._paused = bool(values["start_paused"])
         self._error: str | None = None
@@ -154,6 +157,7 @@ class WingSimNode(Node):
                     self._rerun_segment += 1
                     self._rerun = self._open_rerun(new)
                 self._reset_inputs()
+                self._collector.refreeze()       # the old model's reference cycles are freed
                 self._model_changed()
                 self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
         if reason is not None:
@@ -350,6 +354,7 @@ class WingSimNode(Node):
             "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
         }
         values.update(self.counters.as_values())
+        values.update(self.gc_pauses.as_values())
         if self._error is not None:
             level, message = cv.ERROR, f"halted: {self._error} (call ~/reset)"
         elif self.counters.rejected:
@@ -361,6 +366,7 @@ class WingSimNode(Node):
             level, message = cv.OK, "paused" if self._paused else "running"
         self._step_stats.clear()
         self._lag_stats.clear()
+        self.gc_pauses.clear()
         return level, message, values
 
     def publish_diagnostics(self) -> None:
@@ -418,6 +424,9 @@ class WingSimNode(Node):
             self._priority_set = True
             if failure:
                 self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+        self._sim.warm_up()              # numba's code loaded now, not at the first tick
+        self._collector.enter()          # start-up heap frozen, no automatic collection in the loop
+        self.gc_pauses.install()
         self._pacer.anchor(time.monotonic(), self._ticks)
         next_diag = time.monotonic()
         try:
@@ -442,6 +451,7 @@ class WingSimNode(Node):
                 if now >= next_diag:
                     self.publish_diagnostics()
                     next_diag = now + 1.0 / self._values["diagnostics_rate_hz"]
+                self._collector.idle(time.monotonic(), self._next_wake_s(next_diag))
                 if until is not None and until(self):
                     break
         except (ExternalShutdownException, KeyboardInterrupt):
@@ -451,8 +461,19 @@ class WingSimNode(Node):
                 raise
             # a signal shut the context down mid-tick (rclpy's handler): the publish failed; just stop
         finally:
+            self.gc_pauses.remove()
+            self._collector.exit()
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0.1)
+
+    def _next_wake_s(self, next_diag: float) -> float:
+        """Wall time of the loop's next duty: the next tick when stepping in real time, else the
+        next diagnostics (free running has no deadline: infinity)."""
+        if self._paused or self._error is not None:
+            return next_diag
+        if self._pacer.free_running:
+            return float("inf")
+        return min(next_diag, self._pacer.next_deadline_s(self._ticks))
 
 
 def run_node(args=None) -> int:

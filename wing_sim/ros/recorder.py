@@ -247,6 +247,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
+    from wing_sim.realtime.collector import RealtimeCollector
     from wing_sim_msgs_py import conversions, qos
 
     if not specs:
@@ -265,6 +266,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
                signal_handler_options=SignalHandlerOptions.NO)
     writer = None
     node = None
+    collector = RealtimeCollector()
     try:
         node = rclpy.create_node(_RECORDER_NODE_NAME, context=context,
                                  parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
@@ -281,10 +283,12 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         log(f"wing_sim_recorder: recording {len(specs)} topics to {writer.path} "
             f"({', '.join(s.name for s in specs)})")
         end = None if duration_s is None else time.monotonic() + duration_s
+        collector.enter()     # no collector pause in the intake (wing_sim.realtime.collector)
         while not stop.is_set() and (end is None or time.monotonic() < end):
             executor.spin_once(timeout_sec=0.05)
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
+            collector.idle(time.monotonic())
         if counts.at_stop is None:
             counts.at_stop = counts.received
         _drain(executor, counts)
@@ -297,6 +301,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
             f"{stats.flushes} chunk flushes)")
         return stats
     finally:
+        collector.exit()
         if writer is not None:  # an exception on the way: still close what was written
             try:
                 writer.close()
