@@ -26,15 +26,15 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from wing_sim.dynamics.actuator import FlapActuator
-from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.dynamics.integrators import AeroelasticRHS, StepStability, stable_substeps
+from wing_sim.dynamics.kernel import FastRHS
+from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
 __all__ = ["Simulator", "SimState", "ValidityLimits", "TimeHistory", "simulate"]
 
@@ -121,7 +121,7 @@ class Simulator:
     @classmethod
     def from_params(cls, wing="hale", aero_model: str = "wagner", bending_modes: int = 5, torsion_modes: int = 5,
                     nonlinear_stiffness: bool = True, nonlinear_inertia: bool = True,
-                    structural_damping: float | None = None, dt_s: float = 0.001, **options) -> "Simulator":
+                    structural_damping: float | None = None, dt_s: float = 0.001, **options) -> Simulator:
         """Build the model from a wing preset/path (or a `Wing`) and wrap it.
 
         structural_damping: modal damping ratio (None: the wing file's). options: `limits`,
@@ -414,16 +414,18 @@ class TimeHistory:
     info: dict = field(default_factory=dict)
 
     def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates."""
+        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates, each name
+        ending in its unit as in `wing-sim bag csv` (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
         cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
                 "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
                 "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
         for f in range(self.flap_rad.shape[1]):
             cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
+        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
         for k, name in enumerate(self.mode_names):
-            cols[name] = self.eta[:, k]
+            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
         for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate"] = self.eta_d[:, k]
+            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
         return cols
 
     def save(self, path: str) -> None:

@@ -54,7 +54,7 @@ class GcPauses:
         self.total_s[g] += pause
         self.max_s[g] = max(self.max_s[g], pause)
 
-    def install(self) -> "GcPauses":
+    def install(self) -> GcPauses:
         if self._callback not in gc.callbacks:
             gc.callbacks.append(self._callback)
         return self
@@ -63,7 +63,7 @@ class GcPauses:
         if self._callback in gc.callbacks:
             gc.callbacks.remove(self._callback)
 
-    def __enter__(self) -> "GcPauses":
+    def __enter__(self) -> GcPauses:
         return self.install()
 
     def __exit__(self, *exc) -> None:
@@ -141,7 +141,7 @@ class RealtimeCollector:
         if RealtimeCollector._holders == 0:
             gc.enable()
 
-    def __enter__(self) -> "RealtimeCollector":
+    def __enter__(self) -> RealtimeCollector:
         self.enter()
         return self
 
