@@ -12,7 +12,15 @@ in use). Reported, per rate:
   - period jitter |interval between successive tick completions - 1/rate|, p50/p99/max;
   - Simulator.step compute time (wall clock, and the stepping thread's CPU time, which leaves out
     preemption by the other processes on the 2 cores) and whole tick time (with publishing) p50/p99;
-  - for the bare timer: achieved rate and the same jitter statistics of its callback times.
+  - for the bare timer: achieved rate and the same jitter statistics of its callback times, and
+    the ratios node lag p99 / bare jitter p99 and node jitter p99 / bare jitter p99;
+  - garbage collections during the measured run (gc.callbacks: count and longest pause per
+    generation; wing_sim.realtime.collector keeps them out of the ticks);
+  - where the longest stalls were: inside Simulator.step off the CPU (wall minus thread CPU time:
+    preemption, VM steal), in the rest of the tick (publishing), between ticks (executor wait and
+    wake-up); the stepping thread's involuntary context switches and page faults (getrusage), and
+    the machine's steal time (/proc/stat) over the run;
+  - the load average (1 min) before and after each run.
 Results: bench/results/node_timing.json and .md.
 --rerun SINK sets the node's `rerun` parameter (default off); a bare `save` writes the .rrd into the
 run's temporary folder (its size is reported).
@@ -20,6 +28,7 @@ run's temporary folder (its size is reported).
     .venv/bin/python bench/node_timing.py                       # 60 s at 500 and 1000 Hz
     .venv/bin/python bench/node_timing.py --duration 5 --rates 1000
     .venv/bin/python bench/node_timing.py --rates 1000 --rerun save --output bench/results/node_timing_rerun.json
+    .venv/bin/python bench/node_timing.py --rates 1000 --runs 5 --realtime-priority 50   # five runs, one row each
 """
 from __future__ import annotations
 
@@ -27,6 +36,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import subprocess
 import sys
 import tempfile
@@ -82,10 +92,42 @@ def child_env() -> dict:
     return env
 
 
+def steal_s() -> float:
+    """Time the hypervisor ran something else on this VM's CPUs, summed over CPUs (s, /proc/stat)."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def thread_usage() -> dict:
+    """The calling (stepping) thread's context switches and page faults so far."""
+    r = resource.getrusage(resource.RUSAGE_THREAD)
+    return {"involuntary_switches": r.ru_nivcsw, "voluntary_switches": r.ru_nvcsw,
+            "major_faults": r.ru_majflt, "minor_faults": r.ru_minflt}
+
+
+def stall_sources(log, period_s: float) -> dict:
+    """Longest off-CPU time inside Simulator.step (wall - thread CPU), longest rest of a tick
+    (publishing: tick - step), longest gap between ticks beyond the period (done[i] - done[i-1] -
+    tick[i] - period: executor wait, wake-up), in ms; plus how many ticks had each over 1 ms."""
+    step, cpu, tick, done = (np.asarray(x) for x in (log.step_s, log.step_cpu_s, log.tick_s, log.done_s))
+    off_cpu = step - cpu
+    publish = tick - step
+    gap = np.diff(done) - tick[1:] - period_s if done.size > 1 else np.zeros(0)
+    out = {}
+    for name, v in (("step_off_cpu", off_cpu), ("rest_of_tick", publish), ("between_ticks", gap)):
+        out[f"{name}_ms_max"] = round(1e3 * float(v.max()), 3) if v.size else None
+        out[f"{name}_over_1ms"] = int((v > 1e-3).sum())
+    return out
+
+
 def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0, rerun: str = "off") -> dict:
     import rclpy
     from rclpy.parameter import Parameter
 
+    from wing_sim.realtime.collector import GcPauses
     from wing_sim.ros.node import WingSimNode
 
     tmp = Path(tempfile.mkdtemp(prefix="node_timing_"))
@@ -111,10 +153,14 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
         for field in ("done_s", "scheduled_s", "step_s", "step_cpu_s", "tick_s", "batch"):
             getattr(log, field).clear()
         ticks0, resyncs0, overruns0 = node.ticks, node._pacer.resyncs, node._pacer.overruns
+        load0, steal0, usage0 = os.getloadavg()[0], steal_s(), thread_usage()
         start = time.monotonic()
         end = start + duration_s
-        node.run(until=lambda n: time.monotonic() >= end)
+        with GcPauses() as gc_pauses:
+            node.run(until=lambda n: time.monotonic() >= end)
         stop = time.monotonic()
+        usage = {k: v - usage0[k] for k, v in thread_usage().items()}
+        steal = steal_s() - steal0
         ticks = node.ticks - ticks0
         state = node.simulator.state()
         owed = node._pacer.anchor_tick + int((stop - node._pacer.anchor_wall_s) * rate_hz) - node.ticks
@@ -132,6 +178,8 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
     bare = bare[(bare >= start) & (bare <= stop)]
     bare_jitter = np.abs(np.diff(bare) - period)
     received = json.loads((tmp / "sub.json").read_text())["received"]
+    bare_p99 = stats_ms(bare_jitter)["p99"]
+    ratio = lambda x: round(x / bare_p99, 2) if bare_p99 else None
     return {
         "rate_hz": rate_hz, "real_time_factor": 1.0, "realtime_priority": int(priority), "duration_s": round(stop - start, 3),
         "ticks": ticks, "achieved_rate_hz": round(ticks / (stop - start), 3),
@@ -145,6 +193,11 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
         "tick_total_ms": stats_ms(log.tick_s),
         "bare_timer": {"callbacks": int(bare.size), "achieved_rate_hz": round((bare.size - 1) / (bare[-1] - bare[0]), 3) if bare.size > 1 else None,
                        "period_jitter_ms": stats_ms(bare_jitter)},
+        "lag_p99_over_bare_jitter_p99": ratio(stats_ms(lag)["p99"]),
+        "jitter_p99_over_bare_jitter_p99": ratio(stats_ms(jitter)["p99"]),
+        "gc_pauses": gc_pauses.as_dict(), "stalls": stall_sources(log, period),
+        "stepping_thread": usage, "steal_ms_all_cpus": round(1e3 * steal, 1),
+        "load_1min_before": round(load0, 2), "load_1min_after": round(os.getloadavg()[0], 2),
         "tip_state_received_by_subscriber": received,
         "rerun": rerun, "rrd_bytes": rrd.stat().st_size if rrd is not None and rrd.exists() else None,
     }
@@ -167,6 +220,24 @@ def markdown(results: list[dict], meta: dict) -> str:
                      f"{r['schedule_resyncs']} | {r['overrun_wakeups']} | {r['max_ticks_per_wakeup']} | {f(r['lag_ms'])} | "
                      f"{f(r['period_jitter_ms'])} | {g(r['step_compute_ms'])} | {g(r['step_cpu_ms'])} | {g(r['tick_total_ms'])} | "
                      f"{b['achieved_rate_hz']:.2f} | {f(b['period_jitter_ms'])} |")
+    lines += ["", "Per run: load (1 min) before -> after; node lag p99 and jitter p99 over the bare timer's jitter p99; "
+              "garbage collections in the measured run (count, longest pause); the longest stall of each kind "
+              "(ms, and ticks over 1 ms): off the CPU inside Simulator.step, in the rest of the tick (publishing), "
+              "between ticks; the stepping thread's involuntary context switches; steal time of the VM (all CPUs).", "",
+              "| run | rate Hz | load before -> after | lag p99 / bare p99 | jitter p99 / bare p99 | GC gen0/1/2 count | "
+              "GC max pause ms | step off-CPU max ms (n>1ms) | rest of tick max ms (n>1ms) | between ticks max ms (n>1ms) | "
+              "involuntary switches | steal ms |", "|" + "---|" * 12]
+    for i, r in enumerate(results, 1):
+        if "gc_pauses" not in r:
+            continue
+        gcp, st = r["gc_pauses"], r["stalls"]
+        counts = "/".join(str(gcp[f"gen{g}"]["collections"]) for g in range(3))
+        pause = max(gcp[f"gen{g}"]["max_ms"] for g in range(3))
+        lines.append(f"| {i} | {r['rate_hz']} | {r['load_1min_before']} -> {r['load_1min_after']} | "
+                     f"{r['lag_p99_over_bare_jitter_p99']} | {r['jitter_p99_over_bare_jitter_p99']} | {counts} | {pause:.3f} | "
+                     f"{st['step_off_cpu_ms_max']} ({st['step_off_cpu_over_1ms']}) | {st['rest_of_tick_ms_max']} "
+                     f"({st['rest_of_tick_over_1ms']}) | {st['between_ticks_ms_max']} ({st['between_ticks_over_1ms']}) | "
+                     f"{r['stepping_thread']['involuntary_switches']} | {r['steal_ms_all_cpus']} |")
     return "\n".join(lines) + "\n"
 
 
@@ -179,24 +250,27 @@ def main(argv=None) -> int:
                         help="SCHED_FIFO priority for the node's stepping thread and the bare timer (root; default 0 = normal)")
     parser.add_argument("--rerun", default="off", metavar="SINK",
                         help="the node's rerun parameter (default off; a bare `save` = an .rrd in the run's temp folder)")
+    parser.add_argument("--runs", type=int, default=1, help="runs per rate, one result row each (default 1)")
     parser.add_argument("--output", default=None,
                         help="results file (default bench/results/node_timing.json, node_timing_rt.json with a priority)")
     args = parser.parse_args(argv)
     os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 101 + 1))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("CI", "1")   # no rerun analytics
-    results = []
-    for rate in args.rates:
-        r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun)
-        print(json.dumps(r), flush=True)
-        results.append(r)
-    meta = {"date": time.strftime("%Y-%m-%d %H:%M"), "machine": f"{platform.node()} {os.cpu_count()} CPU, Python {platform.python_version()}",
-            "command": "bench/node_timing.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-            "load_average_at_end": os.getloadavg(), "realtime_priority": args.realtime_priority, "rerun": args.rerun}
     out = Path(args.output or ROOT / "bench" / "results" / ("node_timing_rt.json" if args.realtime_priority else "node_timing.json"))
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"meta": meta, "results": results}, indent=2) + "\n")
-    out.with_suffix(".md").write_text(markdown(results, meta))
+    results = []
+    for rate in args.rates:
+        for _ in range(args.runs):
+            r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun)
+            print(json.dumps(r), flush=True)
+            results.append(r)
+            meta = {"date": time.strftime("%Y-%m-%d %H:%M"),
+                    "machine": f"{platform.node()} {os.cpu_count()} CPU, Python {platform.python_version()}",
+                    "command": "bench/node_timing.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+                    "load_average_at_end": os.getloadavg(), "realtime_priority": args.realtime_priority, "rerun": args.rerun}
+            out.write_text(json.dumps({"meta": meta, "results": results}, indent=2) + "\n")   # after every run
+            out.with_suffix(".md").write_text(markdown(results, meta))
     print(markdown(results, meta))
     return 0
 

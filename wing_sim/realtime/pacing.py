@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-__all__ = ["Pacer", "RingStats", "set_realtime_priority"]
+__all__ = ["Pacer", "RingStats", "set_realtime_priority", "set_thread_priority"]
 
 
 class Pacer:
@@ -105,3 +105,33 @@ def set_realtime_priority(priority: int) -> str | None:
     except (AttributeError, OSError) as exc:
         return str(exc)
     return None
+
+
+DDS_THREAD_PREFIX = "dds."
+"""Fast DDS names its threads dds.udp.PORT, dds.shm.PORT, dds.shm.wdog, dds.ev.N, dds.asyn.N."""
+
+
+def set_thread_priority(priority: int, prefix: str = DDS_THREAD_PREFIX) -> int:
+    """Put every thread of this process whose name starts with `prefix` (the DDS threads) under
+    SCHED_FIFO at `priority`, leaving threads already there alone; returns how many were changed.
+
+    Why: the stepping thread under SCHED_FIFO publishes through the DDS writer, whose mutex the
+    DDS receive and event threads also take; at normal priority such a thread can be preempted by
+    any process while it holds the mutex (priority inversion), and the stepping thread then waits
+    as long (measured: ticks of up to 0.49 s inside publishing at load 12-16). Linux only."""
+    changed = 0
+    try:
+        tids = os.listdir("/proc/self/task")
+    except OSError:
+        return 0
+    for tid in tids:
+        try:
+            with open(f"/proc/self/task/{tid}/comm") as f:
+                name = f.read().strip()
+            if not name.startswith(prefix) or os.sched_getscheduler(int(tid)) == os.SCHED_FIFO:
+                continue
+            os.sched_setscheduler(int(tid), os.SCHED_FIFO, os.sched_param(int(priority)))
+            changed += 1
+        except (AttributeError, OSError):
+            continue      # the thread ended, or no permission: it keeps its priority
+    return changed

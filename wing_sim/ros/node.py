@@ -40,7 +40,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
-from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
+from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
@@ -129,6 +129,7 @@ class WingSimNode(Node):
         self._step_stats = RingStats()
         self._lag_stats = RingStats()
         self._collector = RealtimeCollector()
+        self._dds_priority = 0                        # SCHED_FIFO priority given to the DDS threads (0: none)
         self.gc_pauses = GcPauses()                   # collections during run(), per diagnostics window
         self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
         self._paused = bool(values["start_paused"])
@@ -579,6 +580,9 @@ class WingSimNode(Node):
             self._priority_set = True
             if failure:
                 self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+            else:
+                self._dds_priority = max(1, priority - 1)
+        self._raise_dds_threads()
         self._sim.warm_up()              # numba's code loaded now, not at the first tick
         self._collector.enter()          # start-up heap frozen, no automatic collection in the loop
         self.gc_pauses.install()
@@ -612,6 +616,7 @@ class WingSimNode(Node):
                             self.timing.batch.append(n)
                 if now >= next_diag:
                     self.publish_diagnostics()
+                    self._raise_dds_threads()      # threads DDS started since (new participants)
                     next_diag = now + 1.0 / self._values["diagnostics_rate_hz"]
                 now = time.monotonic()
                 self._collector.idle(now, self._next_wake_s(now, next_diag))
@@ -628,6 +633,15 @@ class WingSimNode(Node):
             self._collector.exit()
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0.1)
+
+    def _raise_dds_threads(self) -> None:
+        """Under realtime_priority P the DDS threads of this process run SCHED_FIFO at P - 1: above
+        every ordinary process, so that one holding a writer mutex the stepping thread waits for is
+        not preempted (priority inversion), and below the stepping thread."""
+        if self._dds_priority:
+            changed = set_thread_priority(self._dds_priority)
+            if changed:
+                self.get_logger().info(f"{changed} DDS thread(s) put under SCHED_FIFO {self._dds_priority}")
 
     def _next_wake_s(self, now: float, next_diag: float) -> float:
         """Wall time (monotonic s) of the loop's next duty: the next tick when stepping in real time
