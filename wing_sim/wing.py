@@ -16,8 +16,9 @@ from pathlib import Path
 
 from wing_sim.bounded_yaml import YamlLimitError, load_bounded
 
-__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "wing_from_dict", "preset_path", "PRESETS_DIR",
-           "PHYSICAL_RANGES", "MAX_FLAPS", "MAX_FIRST_BENDING_RAD_S", "MAX_FIRST_TORSION_RAD_S", "MIN_SPAN_PER_CHORD"]
+__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "read_wing_data", "wing_keys", "wing_from_dict",
+           "preset_path", "PRESETS_DIR", "PHYSICAL_RANGES", "MAX_FLAPS", "MAX_FIRST_BENDING_RAD_S",
+           "MAX_FIRST_TORSION_RAD_S", "MIN_SPAN_PER_CHORD"]
 
 def _presets_dir() -> Path:
     """config/wings of the source tree, or share/wing_sim/config/wings of an installed package."""
@@ -325,8 +326,12 @@ def preset_path(name: str) -> Path:
     return PRESETS_DIR / f"{name}.yaml"
 
 
-def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
-    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+def read_wing_data(spec: str | os.PathLike) -> dict:
+    """The mapping of a wing file (preset name or YAML path), unvalidated, with its `name` filled in.
+
+    Plain data a study can ship to remote workers and edit key by key before `wing_from_dict`
+    validates it. Raises WingFileError for a missing preset, an unreadable file or bad YAML.
+    """
     path = Path(spec)
     if not path.suffix and not path.exists():
         path = preset_path(str(spec))
@@ -341,4 +346,14 @@ def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
         raise WingFileError(f"wing: {exc}") from None
     if not isinstance(data, dict):
         raise WingFileError(f"wing: {path}: expected a mapping of keys to values, got {type(data).__name__}")
-    return wing_from_dict(data, name=path.stem)
+    return {**data, "name": str(data.get("name", path.stem))}
+
+
+def wing_keys(kind: str = "wing") -> tuple[str, ...]:
+    """The numeric keys a wing file of this kind ('wing' or 'typical_section') accepts."""
+    return tuple(_SECTION_KEYS if kind == "typical_section" else _WING_KEYS)
+
+
+def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
+    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+    return wing_from_dict(read_wing_data(spec))
