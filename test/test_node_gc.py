@@ -13,6 +13,7 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 
+from wing_sim.realtime.collector import RealtimeCollector
 from wing_sim.ros.node import WingSimNode
 
 
@@ -32,6 +33,9 @@ def test_run_disables_automatic_collection_and_collects_cycles_between_ticks(con
     node = WingSimNode(f"wing_sim_gc{os.getpid()}", context=context, parameter_overrides=[
         Parameter("rate_hz", value=200), Parameter("real_time_factor", value=1.0),
         Parameter("diagnostics_rate_hz", value=0.1)])   # one status at the start: the values below cover the run
+    # collections every 0.5 s when ticks leave slack, and after 1 s at the latest (a loaded machine
+    # may leave none): the cycles made below must be gone within the 2.5 s run either way
+    node._collector = RealtimeCollector(interval_s=0.5, max_interval_s=1.0)
     seen = {"enabled": [], "refs": [], "end": None}
 
     def until(n):       # 2.5 s from the first wake-up (warm-up and the first freeze come before it)
@@ -50,7 +54,7 @@ def test_run_disables_automatic_collection_and_collects_cycles_between_ticks(con
         node.destroy_node()
     assert seen["enabled"] and not any(seen["enabled"])
     assert gc.isenabled()
-    assert all(r() is None for r in seen["refs"])            # freed by the idle collections (1 s apart)
+    assert all(r() is None for r in seen["refs"])            # freed by the loop's collections
     assert values["gc_collections_gen2"] >= 2                # those idle collections, timed
     assert 0 < values["gc_pause_ms_max_gen2"] < 50
     assert values["gc_collections_gen0"] == 0 and values["gc_collections_gen1"] == 0
