@@ -38,8 +38,9 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
-from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
+from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
@@ -127,6 +128,9 @@ class WingSimNode(Node):
         self.timing = TimingLog() if record_timing else None
         self._step_stats = RingStats()
         self._lag_stats = RingStats()
+        self._collector = RealtimeCollector()
+        self._dds_priority = 0                        # SCHED_FIFO priority given to the DDS threads (0: none)
+        self.gc_pauses = GcPauses()                   # collections during run(), per diagnostics window
         self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
         self._paused = bool(values["start_paused"])
         self._error: str | None = None
@@ -217,6 +221,7 @@ class WingSimNode(Node):
                     self._rerun_segment += 1
                     self._rerun = self._open_rerun(new)
                 self._reset_inputs()
+                self._collector.refreeze()       # the old model's reference cycles are freed
                 self._model_changed()
                 self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
         if reason is not None:
@@ -461,6 +466,7 @@ class WingSimNode(Node):
             "started_unix_s": round(self._started_unix_s, 6),
         }
         values.update(self.counters.as_values())
+        values.update(self.gc_pauses.as_values())
         values = {k: _finite_or_none(v) for k, v in values.items()}
         pacing = self._pacing_verdict(achieved, now - wall0)
         if self._error is not None:
@@ -476,6 +482,7 @@ class WingSimNode(Node):
             level, message = cv.OK, "paused" if self._paused else "running"
         self._step_stats.clear()
         self._lag_stats.clear()
+        self.gc_pauses.clear()
         return level, message, values
 
     def _pacing_verdict(self, achieved: float, window_s: float):
@@ -582,6 +589,12 @@ class WingSimNode(Node):
             self._priority_set = True
             if failure:
                 self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+            else:
+                self._dds_priority = max(1, priority - 1)
+        self._raise_dds_threads()
+        self._sim.warm_up()              # numba's code loaded now, not at the first tick
+        self._collector.enter()          # start-up heap frozen, no automatic collection in the loop
+        self.gc_pauses.install()
         self._pacer.anchor(time.monotonic(), self._ticks)
         self._restart_diag_window()
         next_diag = time.monotonic()
@@ -592,10 +605,8 @@ class WingSimNode(Node):
                 if self.duplicate and now < watch_until:
                     self.refused = self.duplicate
                     break
-                running = not self._paused and self._error is None
-                wake = min(next_diag, now + POLL_WHILE_IDLE_S) if not running else \
-                    min(next_diag, self._pacer.next_deadline_s(self._ticks))
-                executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                wake = self._next_wake_s(now, next_diag)
+                executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
@@ -614,7 +625,10 @@ class WingSimNode(Node):
                             self.timing.batch.append(n)
                 if now >= next_diag:
                     self.publish_diagnostics()
+                    self._raise_dds_threads()      # threads DDS started since (new participants)
                     next_diag = now + 1.0 / self._values["diagnostics_rate_hz"]
+                now = time.monotonic()
+                self._collector.idle(now, self._next_wake_s(now, next_diag))
                 if until is not None and until(self):
                     break
         except (ExternalShutdownException, KeyboardInterrupt):
@@ -624,8 +638,28 @@ class WingSimNode(Node):
                 raise
             # a signal shut the context down mid-tick (rclpy's handler): the publish failed; just stop
         finally:
+            self.gc_pauses.remove()
+            self._collector.exit()
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0.1)
+
+    def _raise_dds_threads(self) -> None:
+        """Under realtime_priority P the DDS threads of this process run SCHED_FIFO at P - 1: above
+        every ordinary process, so that one holding a writer mutex the stepping thread waits for is
+        not preempted (priority inversion), and below the stepping thread."""
+        if self._dds_priority:
+            changed = set_thread_priority(self._dds_priority)
+            if changed:
+                self.get_logger().info(f"{changed} DDS thread(s) put under SCHED_FIFO {self._dds_priority}")
+
+    def _next_wake_s(self, now: float, next_diag: float) -> float:
+        """Wall time (monotonic s) of the loop's next duty: the next tick when stepping in real time
+        (free running: infinity, no wait), else the next command poll; never past the next status."""
+        if self._paused or self._error is not None:
+            return min(next_diag, now + POLL_WHILE_IDLE_S)
+        if self._pacer.free_running:
+            return float("inf")
+        return min(next_diag, self._pacer.next_deadline_s(self._ticks))
 
 
 def run_node(args=None) -> int:
