@@ -111,8 +111,34 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
             "frequency_hz": twist.frequency_hz}
 
 
+def _zoom_window(t: np.ndarray, frequency_hz: float | None, periods: int = 4) -> tuple[float, float]:
+    """The last `periods` cycles of the record (s), or its last 10 % (at least 1 s) without a frequency."""
+    span = periods / frequency_hz if frequency_hz and np.isfinite(frequency_hz) and frequency_hz > 0 else None
+    span = span if span is not None and span < 0.5 * (t[-1] - t[0]) else max(1.0, 0.1 * (t[-1] - t[0]))
+    return max(float(t[0]), float(t[-1]) - span), float(t[-1])
+
+
+def _envelope(ax, t: np.ndarray, y: np.ndarray, color: str, period_s: float | None) -> None:
+    """A long oscillating record as its band: max and min over bins of two periods (1/200 of the
+    record without a period), filled; a record of fewer than 60 such bins is drawn as a line."""
+    width = 2.0 * period_s if period_s else (t[-1] - t[0]) / 200.0
+    bins = int((t[-1] - t[0]) / width) if width > 0 else 0
+    if bins < 60:
+        ax.plot(t, y, lw=0.7, color=color)
+        return
+    edges = np.linspace(0, t.size, bins + 1).astype(int)
+    centre = np.array([t[a:b].mean() for a, b in zip(edges[:-1], edges[1:])])
+    hi = np.array([y[a:b].max() for a, b in zip(edges[:-1], edges[1:])])
+    lo = np.array([y[a:b].min() for a, b in zip(edges[:-1], edges[1:])])
+    ax.fill_between(centre, lo, hi, color=color, alpha=0.45, lw=0, label="envelope (max/min)")
+    ax.plot(centre, hi, color=color, lw=0.6)
+    ax.plot(centre, lo, color=color, lw=0.6)
+
+
 def plot_history(history, path: str, title: str, window_fraction: float = 0.25) -> None:
-    """Tip deflection and twist, modal amplitudes, and the twist spectrum of the settled window."""
+    """Tip deflection and twist over the whole run (envelope) and zoomed on the last cycles, bending
+    (m) and torsion (rad) modal amplitudes on separate axes, and the twist spectrum of the settled
+    window."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -121,24 +147,46 @@ def plot_history(history, path: str, title: str, window_fraction: float = 0.25) 
     from wing_sim.analysis.lco import final_window, spectrum
 
     t = history.time_s
-    fig, axes = plt.subplots(4, 1, figsize=(8, 10))
-    axes[0].plot(t, history.tip_deflection_m, lw=0.7)
-    axes[0].set_ylabel("tip deflection (m)")
-    axes[1].plot(t, np.degrees(history.tip_twist_rad), lw=0.7, color="C1")
-    axes[1].set_ylabel("tip twist (deg)")
-    for k, name in enumerate(history.mode_names):
-        axes[2].plot(t, history.eta[:, k], lw=0.6, label=name)
-    axes[2].set_ylabel("modal amplitude (m, rad)")
-    axes[2].legend(fontsize=6, ncol=5)
-    axes[2].set_xlabel("time (s)")
+    twist_deg = np.degrees(history.tip_twist_rad)
+    spec = None
     if t.size >= 16:
         win = final_window(t, window_fraction, 10.0)
-        spec = spectrum(t[win], np.degrees(history.tip_twist_rad[win]))
-        axes[3].semilogy(spec.frequency_hz, np.maximum(spec.amplitude, 1e-8), lw=0.7)
-        axes[3].set_xlim(0, min(20.0, spec.frequency_hz[-1]))
-        axes[3].set_xlabel(f"frequency (Hz), window {t[win][0]:.1f}-{t[-1]:.1f} s")
-        axes[3].set_ylabel("twist amplitude (deg)")
-    axes[0].set_title(title)
+        spec = spectrum(t[win], twist_deg[win])
+        peak = spec.frequency_hz[1:][np.argmax(spec.amplitude[1:])] if spec.frequency_hz.size > 1 else None
+    zoom = _zoom_window(t, peak if spec is not None else None)
+    inside = (t >= zoom[0]) & (t <= zoom[1])
+    fig = plt.figure(figsize=(11, 11))
+    grid = fig.add_gridspec(4, 2, width_ratios=(1.4, 1.0))
+    full_d, zoom_d = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    full_t, zoom_t = fig.add_subplot(grid[1, 0], sharex=full_d), fig.add_subplot(grid[1, 1], sharex=zoom_d)
+    bend, tors = fig.add_subplot(grid[2, 0]), fig.add_subplot(grid[2, 1])
+    ax_s = fig.add_subplot(grid[3, :])
+    for full, ax_z, y, color, label in ((full_d, zoom_d, history.tip_deflection_m, "C0", "tip deflection (m)"),
+                                       (full_t, zoom_t, twist_deg, "C1", "tip twist (deg)")):
+        _envelope(full, t, y, color, 1.0 / peak if spec is not None and peak else None)
+        full.axvspan(*zoom, color="0.5", alpha=0.15, lw=0)
+        full.set_ylabel(label)
+        full.set_xlabel("time (s); a long record is drawn as its max/min envelope")
+        ax_z.plot(t[inside], y[inside], lw=0.9, color=color)
+        ax_z.set_ylabel(label)
+        ax_z.set_xlabel(f"time (s), last {zoom[1] - zoom[0]:.2g} s (grey band at left)")
+    names = history.mode_names
+    for k, name in enumerate(names):
+        ax = bend if name.startswith("bending_") else tors
+        ax.plot(t[inside], history.eta[inside, k], lw=0.8, label=name)
+    bend.set_ylabel("bending modal amplitude (m)")
+    tors.set_ylabel("torsion modal amplitude (rad)")
+    for ax in (bend, tors):
+        ax.set_xlabel(f"time (s), last {zoom[1] - zoom[0]:.2g} s")
+        ax.legend(fontsize=6, ncol=5, loc="upper left")
+    if spec is not None:
+        ax_s.semilogy(spec.frequency_hz, np.maximum(spec.amplitude, 1e-8), lw=0.7, color="C1")
+        ax_s.set_xlim(0, min(20.0, spec.frequency_hz[-1]))
+        ax_s.set_xlabel(f"frequency (Hz); spectrum of the settled window {t[win][0]:.1f}-{t[-1]:.1f} s")
+        ax_s.set_ylabel("twist amplitude (deg)")
+    for ax in fig.axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

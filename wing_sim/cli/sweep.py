@@ -57,10 +57,16 @@ def simulate_spec(args) -> dict:
                          max_deflection_fraction=args.max_deflection)
 
 
+def _is_valid(r: dict) -> bool:
+    return bool(r.get("valid", False)) and "rms_tip_twist_deg" in r
+
+
 def plot_sweep(results: list[dict], path: str, title: str, groups: list[str] | None = None) -> None:
     """Peaks of tip twist against airspeed (bifurcation diagram) above RMS of twist and deflection.
 
-    groups: one label per result (the --vary values); results sharing a label form one curve.
+    groups: one label per result (the --vary values); results sharing a label form one curve. Runs
+    that left the model's validity range (stopped early) are drawn apart, as red crosses at their
+    last peaks and grey RMS markers, and kept out of the curves: they are not model results.
     """
     import matplotlib
 
@@ -68,29 +74,54 @@ def plot_sweep(results: list[dict], path: str, title: str, groups: list[str] | N
     import matplotlib.pyplot as plt
 
     groups = groups or [""] * len(results)
-    fig, (ax_p, ax_r) = plt.subplots(2, 1, sharex=True, figsize=(7, 7))
+    fig, (ax_p, ax_r) = plt.subplots(2, 1, sharex=True, figsize=(8, 7.5))
     ax_r2 = ax_r.twinx()
     for k, label in enumerate(dict.fromkeys(groups)):
         rows = [r for r, g in zip(results, groups) if g == label]
         color = f"C{k % 10}" if label else "k"
         for r in rows:
             peaks = r.get("peaks_tip_twist_deg") or []
-            ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, ".", color=color, ms=2)
-        speeds = [r["speed_mps"] for r in rows]
-        ax_r.plot(speeds, [r.get("rms_tip_twist_deg", math.nan) for r in rows], "o-", color=f"C{k % 10}",
-                  label=label or "tip twist (deg)")
-        ax_r2.plot(speeds, [r.get("rms_tip_deflection_m", math.nan) for r in rows], "s--", color=f"C{k % 10}",
-                   alpha=0.6 if label else 1.0)
+            if _is_valid(r):
+                ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, ".", color=color, ms=2)
+        valid = [r for r in rows if _is_valid(r)]
+        speeds = [r["speed_mps"] for r in valid]
+        ax_r.plot(speeds, [r["rms_tip_twist_deg"] for r in valid], "o-", color=f"C{k % 10}",
+                  label=label or "RMS tip twist (deg)")
+        ax_r2.plot(speeds, [r["rms_tip_deflection_m"] for r in valid], "s--", color=f"C{k % 10}",
+                   alpha=0.6 if label else 1.0, label=None if label else "RMS tip deflection (m)")
+    invalid = [r for r in results if not _is_valid(r)]
+    if invalid:
+        reason = next((r.get("reason") for r in invalid if r.get("reason")), "")
+        for i, r in enumerate(invalid):
+            peaks = r.get("peaks_tip_twist_deg") or []
+            ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, "x", color="r", ms=5, mew=1.2,
+                      label="run left the validity range (not a model result)" if i == 0 else None)
+            ax_p.axvspan(r["speed_mps"] - 0.2, r["speed_mps"] + 0.2, color="r", alpha=0.08, lw=0)
+            ax_r.plot([r["speed_mps"]], [r.get("rms_tip_twist_deg", math.nan)], "x", color="0.5", ms=6)
+        ax_p.legend(fontsize=7, loc="upper left", title=reason.split(" at t =")[0][:70] or None, title_fontsize=6)
     ax_r2.set_ylabel("RMS tip deflection (m), dashed")
     ax_p.set_ylabel("tip twist peaks (deg)")
+    ax_p.set_xlabel("airspeed (m/s)")
+    ax_p.tick_params(labelbottom=True)
     ax_r.set_ylabel("RMS tip twist (deg), solid")
     ax_r.set_xlabel("airspeed (m/s)")
-    if any(groups):
-        ax_r.legend(fontsize=7)
+    lines = ax_r.get_legend_handles_labels()
+    lines2 = ax_r2.get_legend_handles_labels()
+    ax_r.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=7, loc="upper left")
+    for ax in (ax_p, ax_r):
+        ax.grid(alpha=0.3)
     ax_p.set_title(title)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
+
+
+def _no_frequency_when_decayed(results: list[dict]) -> None:
+    """A decayed run has no oscillation left to have a frequency: its spectral peak (e.g. 0.06 Hz of
+    the decay's tail) is dropped (None in JSON, '-' in the table)."""
+    for r in results:
+        if r.get("decayed") and not r.get("lco"):
+            r["frequency_hz"] = None
 
 
 def run(args) -> int:
@@ -114,6 +145,7 @@ def run(args) -> int:
     if result is None:
         return 130
     results, keys = result.records, [k for k, _ in axes]
+    _no_frequency_when_decayed(results)
     varied = {k: [get_input(specs[r["index"]], k) for r in results] for k in keys}
     groups = [", ".join(f"{k}={varied[k][i]:g}" for k in keys) for i in range(len(results))]
     p, q = args.modes
@@ -146,5 +178,10 @@ def _print_table(args, results, groups, result) -> None:
         if r["lco"] and r["period_multiplicity"] != 1:
             state += f" (period {r['period_multiplicity']})" if r["period_multiplicity"] else " (not periodic)"
         print(f"  {r['speed_mps']:9.2f}   {r['rms_tip_twist_deg']:13.4f}   {r['rms_tip_deflection_m']:10.4f}   "
-              f"{r.get('amplitude_tip_twist_deg', math.nan):13.4f}   {r['frequency_hz']:7.4f}   "
+              f"{r.get('amplitude_tip_twist_deg', math.nan):13.4f}   {_frequency(r):>7}   "
               f"{len(r['peaks_tip_twist_deg']):5d}   {state}")
+
+
+def _frequency(r: dict) -> str:
+    f = r.get("frequency_hz")
+    return "-" if f is None or not math.isfinite(f) else f"{f:.4f}"
