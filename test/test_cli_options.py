@@ -44,3 +44,21 @@ def test_version_and_help_name_every_command(capsys):
     with pytest.raises(SystemExit):
         main(["flutter", "--help"])
     assert "unsteady aerodynamics: wagner" in capsys.readouterr().out
+
+
+def test_the_bifurcation_plot_keeps_invalid_runs_apart_and_decayed_runs_have_no_frequency(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from wing_sim.cli.sweep import _frequency, _no_frequency_when_decayed, plot_sweep
+
+    ok = {"valid": True, "rms_tip_twist_deg": 5.0, "rms_tip_deflection_m": 0.04, "peaks_tip_twist_deg": [7.0],
+          "decayed": False, "lco": True, "frequency_hz": 3.5}
+    runs = [{**ok, "speed_mps": 31.0, "decayed": True, "lco": False, "frequency_hz": 0.06, "rms_tip_twist_deg": 0.0},
+            {**ok, "speed_mps": 35.0},
+            {**ok, "speed_mps": 42.0, "valid": False, "reason": "tip twist 31.5 deg beyond ... at t = 3 s",
+             "peaks_tip_twist_deg": [18.0, 8.0]}]
+    _no_frequency_when_decayed(runs)
+    assert [_frequency(r) for r in runs] == ["-", "3.5000", "3.5000"]
+    plot_sweep(runs, str(tmp_path / "b.png"), "t")
+    assert (tmp_path / "b.png").stat().st_size > 10_000

@@ -82,7 +82,7 @@ def plot_sweep(results: list[dict], path: str, title: str, groups: list[str] | N
         for r in rows:
             peaks = r.get("peaks_tip_twist_deg") or []
             if _is_valid(r):
-                ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, ".", color=color, ms=2)
+                ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, ".", color=color, ms=3)
         valid = [r for r in rows if _is_valid(r)]
         speeds = [r["speed_mps"] for r in valid]
         ax_r.plot(speeds, [r["rms_tip_twist_deg"] for r in valid], "o-", color=f"C{k % 10}",
@@ -97,8 +97,10 @@ def plot_sweep(results: list[dict], path: str, title: str, groups: list[str] | N
             ax_p.plot(np.full(len(peaks), r["speed_mps"]), peaks, "x", color="r", ms=5, mew=1.2,
                       label="run left the validity range (not a model result)" if i == 0 else None)
             ax_p.axvspan(r["speed_mps"] - 0.2, r["speed_mps"] + 0.2, color="r", alpha=0.08, lw=0)
-            ax_r.plot([r["speed_mps"]], [r.get("rms_tip_twist_deg", math.nan)], "x", color="0.5", ms=6)
-        ax_p.legend(fontsize=7, loc="upper left", title=reason.split(" at t =")[0][:70] or None, title_fontsize=6)
+            ax_r.plot([r["speed_mps"]], [r.get("rms_tip_twist_deg", math.nan)], "x", color="0.5", ms=6,
+                      label="left the validity range" if i == 0 else None)
+        ax_p.legend(fontsize=7, loc="upper left", title=("stopped: " + reason.split(" at t =")[0]) if reason else None,
+                    title_fontsize=6)
     ax_r2.set_ylabel("RMS tip deflection (m), dashed")
     ax_p.set_ylabel("tip twist peaks (deg)")
     ax_p.set_xlabel("airspeed (m/s)")
