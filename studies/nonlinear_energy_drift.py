@@ -1,7 +1,6 @@
 """Energy drift of the real-time fixed-step integrator on the conservative nonlinear beam (issue 3).
 
-The integrator measured is the Simulator's method, classical RK4 (the Simulator runs it compiled, in
-`fast_rhs`; the same arithmetic, tested to 1e-11), here as `integrators.RK4` on `integrators.AeroelasticRHS`
+The integrator measured is the Simulator's own: the compiled RK4 of `wing_sim.dynamics.kernel.FastRHS`,
 with the aerodynamics and the structural damping switched off (aerodynamics=False, damping=False),
 HALE wing, P = Q = 5, both nonlinear groups on. Total energy
     E = 1/2 eta_d^T M0 eta_d + 1/2 eta^T K0 eta + T4(eta, eta_d) + V4(eta)
@@ -25,7 +24,8 @@ import time
 import numpy as np
 
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.integrators import RK4, AeroelasticRHS, integrate_reference
+from wing_sim.dynamics.integrators import integrate_reference
+from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.structure.beam_modes import bending_frequencies_rad_s
 from wing_sim.structure.nonlinear import total_energy
 from wing_sim.wing import load_wing
@@ -36,28 +36,27 @@ def drift(tip_deflection_m: float, tip_twist_deg: float, dt_s: float, periods: f
     wing = load_wing("hale")
     model = build_model(wing, *modes, nonlinear_stiffness=True, nonlinear_inertia=True, damping_ratio=0.0)
     s, beam, n = model.structure, model.nonlinear, model.n_modes
-    rhs = AeroelasticRHS(model, aerodynamics=False, damping=False)
-    rhs.set_airspeed(0.0)
+    kernel = FastRHS(model, aerodynamics=False, damping=False)
 
     energy = lambda x: total_energy(s, beam, x[:n], x[n:2 * n])
 
-    x = np.zeros(rhs.n_states)
+    x = np.zeros(model.n_states)
     x[0] = tip_deflection_m / s.basis.tip_phi[0]
     x[modes[0]] = math.radians(tip_twist_deg) / s.basis.tip_theta[0]
     e0 = energy(x)
     w1 = bending_frequencies_rad_s(wing.semi_span_m, wing.ei_flap_n_m2, wing.mass_per_length_kg_m, 1)[0]
     steps = int(round(periods * 2 * math.pi / w1 / dt_s))
-    rk4, zero = RK4(rhs), np.zeros(rhs.n + rhs.na)
+    zero = np.zeros(kernel.n_inputs)
     worst = 0.0
     start = time.perf_counter()
     if reference:  # DOP853 at rtol 1e-10 on the same right-hand side, sampled every 100 dt_s
         t_end = steps * dt_s
-        _, X, _ = integrate_reference(lambda t, y: rhs.evaluate(y, zero, np.empty_like(y)), (0.0, t_end), x,
+        _, X, _ = integrate_reference(lambda t, y: kernel.derivative(y, 0.0, zero), (0.0, t_end), x,
                                       t_eval=np.linspace(0.0, t_end, steps // 100 + 1), rtol=1e-10, atol=1e-12)
         worst = max(abs(energy(row) / e0 - 1.0) for row in X)
         x = X[-1]
     for k in range(0 if reference else steps):
-        rk4.step(x, dt_s, zero, zero, zero)
+        kernel.step(x, 0.0, zero, dt_s)
         if k % 100 == 99:
             worst = max(worst, abs(energy(x) / e0 - 1.0))
     return {"integrator": "DOP853 rtol 1e-10" if reference else "RK4", "tip_deflection_m": tip_deflection_m, "tip_twist_deg": tip_twist_deg, "dt_s": dt_s, "periods": periods,

@@ -58,10 +58,10 @@ def main() -> None:
         sim.model.derivative(x, 35.0)
     t1 = time.perf_counter()
     for _ in range(n):
-        sim.rhs(x)
+        sim.kernel.derivative(x, 35.0)
     t2 = time.perf_counter()
     print(f"\nright-hand side, nonlinear 5+5: AeroelasticModel.derivative {(t1 - t0) / n * 1e6:.1f} us, "
-          f"AeroelasticRHS (with its convenience allocation) {(t2 - t1) / n * 1e6:.1f} us")
+          f"FastRHS.derivative (compiled, with its argument checks) {(t2 - t1) / n * 1e6:.1f} us")
 
 
 if __name__ == "__main__":

@@ -27,7 +27,7 @@ def test_kernel_matches_assembly(modes, stiffness, inertia):
     scale = np.concatenate([np.full(model.n_modes, 0.5), np.full(model.n_modes, 2.0), np.full(model.n_aero_states, 0.1)])
     for U in (0.0, 17.0, 35.5):
         x = rng.normal(size=model.n_states) * scale
-        u = rng.normal(size=3 * model.n_flaps) * 0.05
+        u = rng.normal(size=model.n_inputs) * 0.05
         want = model.derivative(x, U, u)
         assert np.allclose(fast.derivative(x, U, u), want, rtol=1e-11, atol=1e-11 * np.abs(want).max())
         stepped = x.copy()
@@ -59,3 +59,30 @@ def test_inputs_sampled_within_the_step_keep_fourth_order():
     h1, h2 = (np.abs(run(n, False) - ref).max() for n in (100, 200))
     assert 12.0 < e1 / e2 < 20.0  # ~2^4
     assert 1.6 < h1 / h2 < 2.5  # ~2^1: holding the input is first order
+
+
+def test_aerodynamics_off_is_the_beam_in_vacuo(hale):
+    """aerodynamics=False, damping=False: x_t from the structure and NonlinearBeam alone, aero states frozen."""
+    model = build_model(hale, 4, 3, nonlinear_stiffness=True, nonlinear_inertia=True)
+    s, beam, n = model.structure, model.nonlinear, model.n_modes
+    rng = np.random.default_rng(11)
+    for damping in (False, True):
+        fast = FastRHS(model, aerodynamics=False, damping=damping)
+        for U in (0.0, 30.0):  # the airspeed no longer matters
+            x = rng.normal(size=model.n_states) * 0.3
+            eta, eta_d = x[:n], x[n:2 * n]
+            force = -s.stiffness @ eta - (s.damping @ eta_d if damping else 0.0) - beam.forces(eta, eta_d)
+            eta_dd = np.linalg.solve(s.mass + beam.inertia_matrix(eta), force)
+            got = fast.derivative(x, U)
+            np.testing.assert_allclose(got[:n], eta_d, rtol=0, atol=0)
+            np.testing.assert_allclose(got[n:2 * n], eta_dd, rtol=1e-11, atol=1e-11 * np.abs(eta_dd).max())
+            assert np.all(got[2 * n:] == 0.0)
+
+
+def test_the_input_count_comes_from_the_assembled_operator(hale):
+    """The kernel takes as many inputs as the operator has Fu/Bu columns (3F today), and checks it."""
+    model = build_model(hale, 2, 2)
+    fast = FastRHS(model)
+    assert fast.n_inputs == model.n_inputs == model.aero.coefficients[0].Fu.shape[1] == 3 * model.n_flaps
+    with pytest.raises(ValueError, match="u: expected"):
+        fast.derivative(np.zeros(model.n_states), 20.0, np.zeros(model.n_inputs + 1))

@@ -1,4 +1,4 @@
-"""Integrators: RK4 stability limits and order, the fused right-hand side, the reference integrator.
+"""Integrators: RK4 stability limits and order of the compiled kernel, the reference integrator.
 
 Independent references: the stability-boundary polynomial roots, the matrix exponential of the
 linear system, the lead's `AeroelasticModel.derivative` / `linear_system`, and total energy of the
@@ -12,15 +12,14 @@ from scipy.linalg import expm
 
 from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.dynamics.integrators import (
-    RK4,
     RK4_IMAG_AXIS_LIMIT,
     RK4_REAL_AXIS_LIMIT,
-    AeroelasticRHS,
     integrate_reference,
     rk4_amplification,
     rk4_stability_radius,
     stable_substeps,
 )
+from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.structure.nonlinear import total_energy
 
 
@@ -67,44 +66,37 @@ def test_substeps_keep_the_rk4_amplification_matrix_inside_the_unit_circle(linea
     assert st.lambda_max_abs == pytest.approx(275.66, abs=0.05)
 
 
-def test_fused_rhs_equals_the_model_derivative(hale):
-    rng = np.random.default_rng(3)
-    for flags in ((False, False), (True, False), (False, True), (True, True)):
-        model = build_model(hale, 4, 3, nonlinear_stiffness=flags[0], nonlinear_inertia=flags[1])
-        rhs = AeroelasticRHS(model)
-        for U in (0.0, 17.0, 38.5):
-            rhs.set_airspeed(U)
-            x = rng.normal(size=model.n_states) * 0.4
-            u = rng.normal(size=3 * model.n_flaps) * 0.1
-            ref = model.derivative(x, U, u)
-            assert np.max(np.abs(rhs(x, u) - ref)) <= 1e-12 * np.max(np.abs(ref))
+def test_linear_system_is_the_linearisation_of_the_kernel(linear55, hale):
+    """The one linearisation (`linear_system`) equals the Jacobian of the production kernel at rest.
 
-
-def test_fused_rhs_linear_eigenvalues_match_the_linear_system(linear55):
-    rhs = AeroelasticRHS(linear55)
-    for U in (5.0, 32.7, 40.0):
-        mine = np.sort_complex(rhs.linear_eigenvalues(U))
-        lead = np.sort_complex(np.linalg.eigvals(linear55.linear_system(U).A))
-        assert np.max(np.abs(mine - lead)) < 1e-9 * np.abs(lead).max()
+    Also with the nonlinear terms on: they are of second and third order, so they do not enter it.
+    """
+    nonlinear = build_model(hale, 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True)
+    for model in (linear55, nonlinear):
+        kernel = FastRHS(model)
+        for U in (5.0, 32.7, 40.0):
+            A = model.linear_system(U).A
+            eps = 1e-6
+            jac = np.column_stack([(kernel.derivative(eps * e, U) - kernel.derivative(-eps * e, U)) / (2 * eps)
+                                   for e in np.eye(model.n_states)])
+            assert np.max(np.abs(jac - A)) < 1e-8 * np.abs(A).max()
 
 
 def test_rk4_is_fourth_order_against_the_matrix_exponential(linear55):
     U = 35.0
     A = linear55.linear_system(U).A
-    rhs = AeroelasticRHS(linear55)
-    rhs.set_airspeed(U)
+    kernel = FastRHS(linear55)
     x0 = np.zeros(linear55.n_states)
     x0[linear55.n_modes] = 0.25  # bending-1 velocity
     x0[5] = 0.02                 # torsion-1 twist
     t_end = 1.0
     exact = expm(A * t_end) @ x0
-    zero = np.zeros(rhs.n + rhs.na)
+    zero = np.zeros(kernel.n_inputs)
     errors = []
     for dt in (0.0025, 0.00125, 0.000625):
         x = x0.copy()
-        rk4 = RK4(rhs)
         for _ in range(int(round(t_end / dt))):
-            rk4.step(x, dt, zero, zero, zero)
+            kernel.step(x, U, zero, dt)
         errors.append(np.linalg.norm(x - exact) / np.linalg.norm(exact))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - 4.0) < 0.25), orders  # 3.82, 3.93: the asymptotic rate
@@ -126,17 +118,16 @@ def test_reference_integrator_against_the_matrix_exponential(linear55):
 
 
 def test_fixed_step_matches_reference_on_the_nonlinear_growth(nonlinear55):
-    """35 m/s from a kick, 2 s of growth into the nonlinear range: RK4 at 1 ms vs DOP853 at rtol 1e-10."""
-    rhs = AeroelasticRHS(nonlinear55)
-    rhs.set_airspeed(35.0)
+    """35 m/s from a kick, 2 s of growth into the nonlinear range: the kernel's RK4 at 1 ms vs DOP853 at
+    rtol 1e-10 on the plain statement of the equations (`AeroelasticModel.derivative`)."""
+    kernel = FastRHS(nonlinear55)
     x0 = np.zeros(nonlinear55.n_states)
     x0[nonlinear55.n_modes] = 3.0 / nonlinear55.structure.basis.tip_phi[0]  # 3 m/s tip velocity
-    zero = np.zeros(rhs.n + rhs.na)
+    zero = np.zeros(kernel.n_inputs)
     x = x0.copy()
-    rk4 = RK4(rhs)
     for _ in range(2000):
-        rk4.step(x, 0.001, zero, zero, zero)
-    _, X, _ = integrate_reference(lambda t, y: rhs.evaluate(y, zero, np.empty_like(y)), (0.0, 2.0), x0,
+        kernel.step(x, 35.0, zero, 0.001)
+    _, X, _ = integrate_reference(lambda t, y: nonlinear55.derivative(y, 35.0), (0.0, 2.0), x0,
                                   t_eval=[2.0], rtol=1e-10)
     ref = X[-1]
     twist = nonlinear55.structure.basis.tip_theta @ ref[5:10]
@@ -153,23 +144,21 @@ def test_energy_of_the_conservative_beam(hale):
     """
     model = build_model(hale, 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True, damping_ratio=0.0)
     s, beam, n = model.structure, model.nonlinear, model.n_modes
-    rhs = AeroelasticRHS(model, aerodynamics=False, damping=False)
-    rhs.set_airspeed(0.0)
+    kernel = FastRHS(model, aerodynamics=False, damping=False)
 
     energy = lambda x: total_energy(s, beam, x[:n], x[n:2 * n])
 
-    x0 = np.zeros(rhs.n_states)
+    x0 = np.zeros(model.n_states)
     x0[0] = 2.0 / s.basis.tip_phi[0]
     x0[5] = math.radians(10.0)
     e0 = energy(x0)
     assert e0 == pytest.approx(65.897, abs=1e-3)
-    zero = np.zeros(rhs.n + rhs.na)
+    zero = np.zeros(kernel.n_inputs)
     drifts = []
     for dt in (0.001, 0.0005):
         x = x0.copy()
-        rk4 = RK4(rhs)
         for _ in range(int(round(5.6 / dt))):
-            rk4.step(x, dt, zero, zero, zero)
+            kernel.step(x, 0.0, zero, dt)
         drifts.append(energy(x) / e0 - 1.0)
         assert np.all(x[2 * n:] == 0.0)  # no aerodynamic state is driven
     assert -2.5e-3 < drifts[0] < -1.0e-3  # dissipative: -1.87e-3 over 2 periods at the default step
@@ -183,8 +172,7 @@ def test_default_step_stays_stable_across_the_validity_range(nonlinear55):
     1 ms step sized on the linear A(U) with margin 0.5 still keeps dt |lambda| within half the RK4
     stability radius there.
     """
-    rhs = AeroelasticRHS(nonlinear55)
-    rhs.set_airspeed(45.0)
+    kernel = FastRHS(nonlinear55)
     basis = nonlinear55.structure.basis
     worst = 0.0
     for deflection_m, twist_deg in ((6.4, 30.0), (0.2, 30.0), (6.4, 0.0)):
@@ -192,7 +180,8 @@ def test_default_step_stays_stable_across_the_validity_range(nonlinear55):
         x[0] = deflection_m / basis.tip_phi[0]
         x[5] = math.radians(twist_deg)
         eps = 1e-7
-        jac = np.column_stack([(rhs(x + eps * e) - rhs(x - eps * e)) / (2 * eps) for e in np.eye(x.size)])
+        jac = np.column_stack([(kernel.derivative(x + eps * e, 45.0) - kernel.derivative(x - eps * e, 45.0)) / (2 * eps)
+                               for e in np.eye(x.size)])
         st = stable_substeps(np.linalg.eigvals(jac), 0.001, margin=0.5)
         assert st.substeps == 1
         worst = max(worst, st.limiting_ratio)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["AeroSystem", "AeroModel", "zero_system", "check_count"]
+__all__ = ["AeroSystem", "AeroModel", "airspeed_polynomial", "zero_system", "check_count"]
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,6 @@ class AeroSystem:
 
     def __add__(self, other: AeroSystem) -> AeroSystem:
         return AeroSystem(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
-
-    def scaled(self, factor: float) -> AeroSystem:
-        return AeroSystem(*(getattr(self, f.name) * factor for f in fields(self)))
 
     @property
     def n_states(self) -> int:
@@ -77,10 +74,29 @@ class AeroModel:
     def n_states(self) -> int:
         return self.coefficients[0].n_states
 
+    @property
+    def n_inputs(self) -> int:
+        """Columns of Fu and Bu: the 3F flap inputs, then any further inputs the model appends."""
+        return self.coefficients[0].Fu.shape[1]
+
     def at(self, airspeed_mps: float) -> AeroSystem:
         """The operator at airspeed U (m/s)."""
-        c0, c1, c2 = self.coefficients
-        return c0 + c1.scaled(airspeed_mps) + c2.scaled(airspeed_mps**2)
+        return AeroSystem(*(airspeed_polynomial([getattr(c, f.name) for c in self.coefficients], airspeed_mps)
+                            for f in fields(AeroSystem)))
+
+
+def airspeed_polynomial(coefficients, airspeed_mps: float, out: np.ndarray | None = None) -> np.ndarray:
+    """c0 + U c1 + U^2 c2 for the U-power coefficients (c0, c1, c2) of one operand (arrays of one shape).
+
+    The one evaluation of the airspeed polynomial: `AeroModel.at` uses it per matrix, the compiled
+    kernel (`wing_sim.dynamics.kernel`) on its packed operands. out: written in place if given.
+    """
+    c0, c1, c2 = coefficients
+    U = float(airspeed_mps)
+    out = np.multiply(c1, U, out=out)
+    out += c0
+    out += c2 * (U * U)
+    return out
 
 
 def check_count(name: str, value, low: int, high: int | None = None) -> int:

@@ -72,6 +72,11 @@ class AeroelasticModel:
         return 2 * self.n_modes + self.n_aero_states
 
     @property
+    def n_inputs(self) -> int:
+        """Inputs u of the assembled operator (columns of Fu, Bu): 3F flap inputs first, then any others."""
+        return self.aero.n_inputs
+
+    @property
     def mode_names(self) -> tuple[str, ...]:
         basis = self.structure.basis
         return tuple(f"bending_{k + 1}" for k in range(basis.n_bending)) + tuple(
@@ -85,8 +90,9 @@ class AeroelasticModel:
     @property
     def input_labels(self) -> tuple[str, ...]:
         F = range(self.n_flaps)
-        return tuple(f"flap_{f + 1}_rad" for f in F) + tuple(f"flap_{f + 1}_rate_rad_s" for f in F) + tuple(
+        flaps = tuple(f"flap_{f + 1}_rad" for f in F) + tuple(f"flap_{f + 1}_rate_rad_s" for f in F) + tuple(
             f"flap_{f + 1}_accel_rad_s2" for f in F)
+        return flaps + tuple(f"input_{k + 1}" for k in range(len(flaps), self.n_inputs))
 
     def output_matrix(self) -> np.ndarray:
         """(4, n_states) map to [tip deflection m, tip twist rad, their rates m/s, rad/s]."""
@@ -131,7 +137,7 @@ class AeroelasticModel:
         """x_t of the full (nonlinear when enabled) system at airspeed U and flap inputs u."""
         s, a, n = self.structure, self.aero_at(airspeed_mps), self.n_modes
         eta, eta_d, xa = x[:n], x[n: 2 * n], x[2 * n:]
-        u = np.zeros(3 * self.n_flaps) if u is None else u
+        u = np.zeros(self.n_inputs) if u is None else u
         mass = s.mass - a.Mq
         force = (a.Cq - s.damping) @ eta_d + (a.Kq - s.stiffness) @ eta + a.E @ xa + a.Fu @ u
         if self.nonlinear is not None:

@@ -1,33 +1,36 @@
-"""Compiled (numba) right-hand side and RK4 step of the aeroelastic system, for real-time stepping.
+"""The compiled (numba) right-hand side and RK4 step of the aeroelastic system: the production path.
 
-Same equations as `AeroelasticModel.derivative` (wing_sim/dynamics/aeroelastic.py), fused into one kernel
-with every operand precomputed: the aerodynamic U-polynomial coefficients, the linear structure and
-the nonlinear-beam tensor matrices of `NonlinearBeam` (inertia_cross, inertia_pairs,
-bending_stiffness, mixed_stiffness). The airspeed is held over a step; matrices at U are formed
-once per step into preallocated buffers; no allocation in the hot path. The mass matrix
-M0 - Mq + M_nl(q) is symmetric positive definite, solved by an in-place Cholesky factorisation.
+Every time-marching run (the real-time `Simulator`, offline `simulate`, the reference integrator,
+the in-vacuo energy studies) evaluates the equations here. They are those of
+`AeroelasticModel.derivative` (wing_sim/dynamics/aeroelastic.py, the readable statement and the
+oracle the tests compare this kernel against), fused into one kernel with every operand precomputed:
 
-Compilation is cached on disk (numba cache=True); `FastRHS(model)` costs the tensor copy only.
+- the linear operands, per power of the airspeed U: F = [Kq - K0 | Cq - C0 | E] acting on the state,
+  Fu on the inputs, the mass M0 - Mq, and the aerodynamic state rates [B0 B1 A B2 Bu] as one sparse
+  (CSR) matrix acting on z = [x, eta_tt, u]. They are packed into one buffer and formed at U by the
+  same polynomial evaluation as the aerodynamic operator (`aero.base.airspeed_polynomial`), once per
+  airspeed change;
+- the nonlinear-beam tensor matrices of `NonlinearBeam`, folded onto symmetric pair products.
+
+The input count comes from the assembled aerodynamic operator (the columns of Fu and Bu: 3F flap
+inputs, then whatever a model appends): nothing here assumes 3F. `aerodynamics=False` drops every
+aerodynamic term (the beam in vacuo; the aerodynamic states stay at zero), `damping=False` the
+structural damping. The mass matrix M0 - Mq + M_nl(q) is symmetric positive definite, solved by an
+in-place Cholesky factorisation; without nonlinear inertia its inverse is formed once per airspeed.
+No allocation in the hot path. Compilation is cached on disk (numba cache=True).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
 
+from wing_sim.aero.base import airspeed_polynomial
+
 __all__ = ["FastRHS"]
 
 # Reassociation lets LLVM vectorise the dot-product reductions (several times faster); no
 # 'nnan'/'ninf', so a non-finite state still propagates and is caught by the caller.
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
-
-
-@njit(cache=True, fastmath=_FASTMATH)
-def _assemble(U, c0, c1, c2, out):
-    """out = c0 + U c1 + U^2 c2 for one stacked operand (all 2-D, same shape)."""
-    u2 = U * U
-    for i in range(out.shape[0]):
-        for j in range(out.shape[1]):
-            out[i, j] = c0[i, j] + U * c1[i, j] + u2 * c2[i, j]
 
 
 @njit(cache=True, fastmath=_FASTMATH)
@@ -60,7 +63,7 @@ def _cholesky_solve(a, b, x):
 @njit(cache=True, fastmath=_FASTMATH)
 def _rhs(x, u, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q, inertia, stiffness,
          nl_q, x_mixed, t_cross, pairs_p, pairs_q, mass, force, kq, vec, z, out):
-    """out = x_t for state x = [eta, eta_t, x_a] and flap inputs u (see module docstring).
+    """out = x_t for state x = [eta, eta_t, x_a] and inputs u (see module docstring).
 
     force_mat = [Kq - K0 | Cq - C0 | E] acts on x; the aerodynamic state rates are one sparse
     (CSR) product of [A B0 B1 B2 Bu] reordered to act on z = [x, eta_tt, u]. Nonlinear tensors
@@ -148,19 +151,30 @@ def _view(buf, offset, rows, cols):
 
 @njit(cache=True)
 def _unpack(ops, meta):
-    """Views of the packed operand buffer (see FastRHS.__init__), as a tuple (no list allocation)."""
+    """Views of the packed operand buffer (layout: FastRHS.__init__), as a tuple (no list allocation)."""
     P, Q, na, nu, npp, npq, nnz = meta[0], meta[1], meta[2], meta[3], meta[4], meta[5], meta[8]
     n = P + Q
     m = 2 * n + na
     force_mat, o = _view(ops, 0, n, m)
     fu, o = _view(ops, o, n, nu)
-    minv, o = _view(ops, o, n, n)
     mass_lin, o = _view(ops, o, n, n)
     rate_val, o = _view(ops, o, 1, nnz)
+    minv, o = _view(ops, o, n, n)
     nl_q, o = _view(ops, o, P * P, 2 * npp + npq)
     x_mixed, o = _view(ops, o, Q * Q, npp)
     t_cross, o = _view(ops, o, P * P, npp)
     return force_mat, fu, minv, mass_lin, rate_val, nl_q, x_mixed, t_cross
+
+
+@njit(cache=True)
+def _split_index(index, meta):
+    """Views of the int64 index buffer: symmetric pairs (i <= k) of bending and torsion modes, CSR ptr, cols."""
+    na, npp, npq = meta[2], meta[4], meta[5]
+    pairs_p = index[:2 * npp].reshape(npp, 2)
+    pairs_q = index[2 * npp:2 * (npp + npq)].reshape(npq, 2)
+    rate_ptr = index[2 * (npp + npq):2 * (npp + npq) + na + 1]
+    rate_idx = index[2 * (npp + npq) + na + 1:]
+    return pairs_p, pairs_q, rate_ptr, rate_idx
 
 
 @njit(cache=True)
@@ -182,17 +196,14 @@ def _split_work(work, meta, m):
 def _rk4(x, inputs, dt, substeps, ops, meta, index, work):
     """Advance x in place by `substeps` classical RK4 steps of dt / substeps (packed operands).
 
-    inputs (3 * substeps, nu): the flap inputs u at the start, middle and end of each sub-step.
+    inputs (3 * substeps, nu): the inputs u at the start, middle and end of each sub-step.
     """
     v = _unpack(ops, meta)
-    P, Q, na, npp, npq = meta[0], meta[1], meta[2], meta[4], meta[5]
+    P, Q = meta[0], meta[1]
     inertia, stiffness = meta[6] != 0, meta[7] != 0
     n = P + Q
     m = x.shape[0]
-    pairs_p = index[:2 * npp].reshape(npp, 2)
-    pairs_q = index[2 * npp:2 * (npp + npq)].reshape(npq, 2)
-    rate_ptr = index[2 * (npp + npq):2 * (npp + npq) + na + 1]
-    rate_idx = index[2 * (npp + npq) + na + 1:]
+    pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
     w = _split_work(work, meta, m)
     mass = w[0].reshape(n, n)
     k1, k2, k3, k4, tmp = w[5], w[6], w[7], w[8], w[9]
@@ -226,123 +237,129 @@ def _rk4_record(x, inputs, dt, substeps, n_samples, ops, meta, index, work, out)
 
 
 @njit(cache=True)
-def _derivative(x, u, ops, meta, index, work):
-    """One right-hand-side evaluation through the packed operands (used by checks)."""
-    out = np.zeros(x.shape[0])
-    tmp = x.copy()
-    # an RK4 step of zero length evaluates k1 = x_t into the work buffer
-    inputs = np.empty((3, u.shape[0]))
-    for r in range(3):
-        inputs[r] = u
-    _rk4(tmp, inputs, 0.0, 1, ops, meta, index, work)
+def _derivative(x, u, ops, meta, index, work, out):
+    """out = x_t: one right-hand-side evaluation through the packed operands."""
+    v = _unpack(ops, meta)
+    P, Q = meta[0], meta[1]
+    n = P + Q
+    pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
     w = _split_work(work, meta, x.shape[0])
-    out[:] = w[5]
-    return out
+    _rhs(x, u, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, meta[6] != 0, meta[7] != 0,
+         v[5], v[6], v[7], pairs_p, pairs_q, w[0].reshape(n, n), w[1], w[2], w[3], w[4], out)
 
 
-_OPERANDS = ("Mq", "Cq", "Kq", "E", "Fu", "A", "B0", "B1", "B2", "Bu")
+def _linear_operands(model, aerodynamics: bool, damping: bool) -> list[tuple[np.ndarray, ...]]:
+    """Per U power p = 0, 1, 2: (F = [Kq - K0 | Cq - C0 | E], Fu, M0 - Mq, [B0 B1 A B2 Bu]) as dense arrays.
+
+    The structure enters the p = 0 part; with aerodynamics=False every aerodynamic matrix is zero.
+    """
+    s = model.structure
+    n, na, nu = model.n_modes, model.n_aero_states, model.n_inputs
+    m = 2 * n + na
+    parts = []
+    for p, c in enumerate(model.aero.coefficients):
+        on = 1.0 if aerodynamics else 0.0
+        force = on * np.hstack([c.Kq, c.Cq, c.E])
+        mass = -on * c.Mq
+        if p == 0:
+            force[:, :n] -= s.stiffness
+            if damping:
+                force[:, n:2 * n] -= s.damping
+            mass = mass + s.mass
+        rates = on * np.hstack([c.B0, c.B1, c.A, c.B2, c.Bu])
+        assert force.shape == (n, m) and rates.shape == (na, m + n + nu)
+        parts.append((force, on * c.Fu, mass, rates))
+    return parts
 
 
 class FastRHS:
     """Precomputed operands of one AeroelasticModel and a compiled RK4 step over them.
 
-    All operands live in one flat float64 buffer (views per operand) and one int64 index buffer,
-    so that a compiled call takes a handful of arguments (numba's dispatch costs ~0.1 us each).
+    aerodynamics=False: the beam in vacuo (no aerodynamic loads, aerodynamic states frozen at
+    zero); damping=False: no structural damping. All operands live in one flat float64 buffer
+    (views per operand) and one int64 index buffer, so that a compiled call takes a handful of
+    arguments (numba's dispatch costs ~0.1 us each).
     """
 
-    def __init__(self, model):
-        s = model.structure
-        basis = s.basis
+    def __init__(self, model, aerodynamics: bool = True, damping: bool = True):
+        basis = model.structure.basis
         self.P, self.Q = P, Q = basis.n_bending, basis.n_torsion
         n = P + Q
         self.n_states = m = model.n_states
-        self.n_inputs = nu = 3 * model.n_flaps
+        self.n_inputs = nu = model.n_inputs
         self.n_aero = na = model.n_aero_states
-        c = model.aero.coefficients
-        self._coeffs = {name: tuple(np.ascontiguousarray(getattr(c[p], name), dtype=float) for p in range(3))
-                        for name in _OPERANDS}
-        self._at = {name: np.zeros_like(self._coeffs[name][0]) for name in _OPERANDS}
-        self._m0, self._c0, self._k0 = s.mass.copy(), s.damping.copy(), s.stiffness.copy()
+        self.aerodynamics, self.damping = bool(aerodynamics), bool(damping)
+        parts = _linear_operands(model, self.aerodynamics, self.damping)
         nl_q, x_mixed, t_cross, pairs_p, pairs_q, inertia, stiffness = _pack_nonlinear(model.nonlinear, P, Q)
         self.inertia, self.stiffness = inertia, stiffness
-        # sparsity of the stacked rate matrix [B0 B1 A B2 Bu] over every U power
-        pattern = sum(np.abs(self._rate_matrix(k)) for k in range(3)) > 0
-        rows, cols = np.nonzero(pattern)
-        self._rate_rows, self._rate_cols = rows, cols
+        # sparsity of the rate matrix over every U power, then each power's linear operands packed flat
+        rows, cols = np.nonzero(sum(np.abs(part[3]) for part in parts) > 0)
+        self._poly = [np.concatenate([f.ravel(), fu.ravel(), mass.ravel(), rates[rows, cols]])
+                      for f, fu, mass, rates in parts]
         ptr = np.searchsorted(rows, np.arange(na + 1))
         self.meta = np.array([P, Q, na, nu, len(pairs_p), len(pairs_q), int(inertia), int(stiffness), len(rows)],
                              dtype=np.int64)
         self.index = np.concatenate([pairs_p.ravel(), pairs_q.ravel(), ptr, cols]).astype(np.int64)
-        shapes = [(n, m), (n, nu), (n, n), (n, n), (1, len(rows)), nl_q.shape, x_mixed.shape, t_cross.shape]
-        self.ops = np.zeros(sum(r * c for r, c in shapes))
-        views, o = [], 0
-        for r, cc in shapes:
-            views.append(self.ops[o:o + r * cc].reshape(r, cc))
-            o += r * cc
-        self._force_mat, self._fu, self._minv, self._mass_lin, self._rate_val = views[:5]
-        views[5][:], views[6][:], views[7][:] = nl_q, x_mixed, t_cross
+        linear = self._poly[0].size
+        self.ops = np.zeros(linear + n * n + nl_q.size + x_mixed.size + t_cross.size)
+        self._linear = self.ops[:linear]
+        self._mass_lin = self.ops[n * m + n * nu:n * m + n * nu + n * n].reshape(n, n)
+        self._minv = self.ops[linear:linear + n * n].reshape(n, n)
+        self.ops[linear + n * n:] = np.concatenate([nl_q.ravel(), x_mixed.ravel(), t_cross.ravel()])
         self.work = np.zeros(n * n + n + P * P + nl_q.shape[1] + (m + n + nu) + 5 * m)
         self.airspeed_mps = None
         self._held = {}
 
-    def _rate_matrix(self, power: int | None = None) -> np.ndarray:
-        """[B0 B1 A B2 Bu] acting on z = [eta, eta_t, x_a, eta_tt, u] (coefficient of U^power, or at U)."""
-        get = (lambda name: self._coeffs[name][power]) if power is not None else (lambda name: self._at[name])
-        return np.hstack([get("B0"), get("B1"), get("A"), get("B2"), get("Bu")])
-
     def set_airspeed(self, airspeed_mps: float) -> None:
-        """Form every operand at U (m/s) in the packed buffer; a no-op when U is unchanged."""
+        """Form every linear operand at U (m/s) in the packed buffer; a no-op when U is unchanged."""
         U = float(airspeed_mps)
         if U == self.airspeed_mps:
             return
-        for name in _OPERANDS:
-            _assemble(U, *self._coeffs[name], self._at[name])
-        at = self._at
-        n = self.P + self.Q
-        self._mass_lin[:] = self._m0 - at["Mq"]
-        self._minv[:] = np.linalg.inv(self._mass_lin)
-        self._force_mat[:, :n] = at["Kq"] - self._k0
-        self._force_mat[:, n:2 * n] = at["Cq"] - self._c0
-        self._force_mat[:, 2 * n:] = at["E"]
-        self._fu[:] = at["Fu"]
-        self._rate_val[0] = self._rate_matrix()[self._rate_rows, self._rate_cols]
+        airspeed_polynomial(self._poly, U, out=self._linear)
+        if not self.inertia:  # with nonlinear inertia every evaluation factorises the mass instead
+            self._minv[:] = np.linalg.inv(self._mass_lin)
         self.airspeed_mps = U
 
-    def derivative(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray) -> np.ndarray:
-        """x_t (new array), for checks against AeroelasticModel.derivative."""
+    def derivative(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray | None = None,
+                   out: np.ndarray | None = None) -> np.ndarray:
+        """x_t at airspeed U (m/s) and inputs u (n_inputs; None: zero), into out (a new array if None)."""
         self.set_airspeed(airspeed_mps)
         x = np.ascontiguousarray(x, dtype=float)
-        u = np.ascontiguousarray(u, dtype=float)
-        return _derivative(x, u, self.ops, self.meta, self.index, self.work)
+        u = np.zeros(self.n_inputs) if u is None else np.ascontiguousarray(u, dtype=float)
+        if u.shape != (self.n_inputs,):
+            raise ValueError(f"u: expected ({self.n_inputs},), got {u.shape}")
+        out = np.empty(self.n_states) if out is None else out
+        _derivative(x, u, self.ops, self.meta, self.index, self.work, out)
+        return out
+
+    def _held_inputs(self, u: np.ndarray, substeps: int) -> np.ndarray:
+        held = self._held.get(substeps)
+        if held is None:
+            held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
+        held[:] = u
+        return held
 
     def step(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, dt_s: float, substeps: int = 1) -> None:
         """Advance x (float64, contiguous) in place by dt_s with `substeps` RK4 steps at fixed U.
 
-        u: flap inputs (3F) held over the step, or a float64 C-contiguous array (3 * substeps, 3F) of
-        the inputs at the start, middle and end of every sub-step (a smoothly varying actuator keeps
-        RK4's order). The hot path does no conversion: pass float64 arrays.
+        u: inputs (n_inputs) held over the step, or a float64 C-contiguous array (3 * substeps,
+        n_inputs) of the inputs at the start, middle and end of every sub-step (a smoothly varying
+        actuator keeps RK4's order). The hot path does no conversion: pass float64 arrays.
         """
         if airspeed_mps != self.airspeed_mps:
             self.set_airspeed(airspeed_mps)
         if u.ndim == 1:
-            held = self._held.get(substeps)
-            if held is None:
-                held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
-            held[:] = u
-            u = held
+            u = self._held_inputs(u, substeps)
         elif u.shape != (3 * substeps, self.n_inputs):
             raise ValueError(f"u: expected ({self.n_inputs},) or ({3 * substeps}, {self.n_inputs}), got {u.shape}")
         _rk4(x, u, dt_s, substeps, self.ops, self.meta, self.index, self.work)
 
     def record(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, dt_s: float, substeps: int,
                out: np.ndarray) -> None:
-        """len(out) consecutive `step`s of dt_s at held inputs u (3F), x copied into out[k] after each."""
+        """len(out) consecutive `step`s of dt_s at held inputs u (n_inputs), x copied into out[k] after each."""
         if airspeed_mps != self.airspeed_mps:
             self.set_airspeed(airspeed_mps)
-        held = self._held.get(substeps)
-        if held is None:
-            held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
-        held[:] = u
+        held = self._held_inputs(u, substeps)
         _rk4_record(x, held, dt_s, substeps, out.shape[0], self.ops, self.meta, self.index, self.work, out)
 
 

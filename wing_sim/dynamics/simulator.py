@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from wing_sim.dynamics.actuator import FlapActuator
-from wing_sim.dynamics.integrators import AeroelasticRHS, StepStability, stable_substeps
+from wing_sim.dynamics.integrators import StepStability, stable_substeps
 from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
@@ -96,8 +96,7 @@ class Simulator:
         self.dt_s = float(dt_s)
         self.limits = limits
         self.stability_margin = float(stability_margin)
-        self.rhs = AeroelasticRHS(model)  # linearisation for the sub-step sizing, and the reference path
-        self._fast = FastRHS(model)  # the compiled RK4 of every fixed step
+        self.kernel = FastRHS(model)  # the compiled right-hand side and RK4 of every run
         self._inputs: dict[int, np.ndarray] = {}
         self.actuator = FlapActuator(model.model.flaps)
         basis = model.structure.basis
@@ -110,12 +109,12 @@ class Simulator:
         self._root_shear = -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0]
         self._root_torsion = wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0]
         self._shapes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self.x = np.zeros(self.rhs.n_states)
-        self._u = np.zeros(self.rhs.n_inputs)
+        self.x = np.zeros(model.n_states)
+        self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
+        self._flap_u = self._u[:3 * self.n_flaps]
         self._command = np.zeros(self.n_flaps)
         self._stability_speed = 0.0
         self._size_substeps(float(max_airspeed_mps))
-        self.rhs.set_airspeed(0.0)
         self.reset()
 
     @classmethod
@@ -160,7 +159,7 @@ class Simulator:
 
     @property
     def n_states(self) -> int:
-        return self.rhs.n_states
+        return self.model.n_states
 
     @property
     def time_s(self) -> float:
@@ -172,7 +171,7 @@ class Simulator:
 
     def _size_substeps(self, airspeed_mps: float) -> None:
         speeds = np.linspace(0.0, airspeed_mps, 4)
-        eig = np.concatenate([self.rhs.linear_eigenvalues(u) for u in speeds])
+        eig = np.concatenate([np.linalg.eigvals(self.model.linear_system(u).A) for u in speeds])
         st = stable_substeps(eig, self.dt_s, self.stability_margin)
         if st.substeps < self.min_substeps:
             k = self.min_substeps
@@ -181,7 +180,6 @@ class Simulator:
         self.stability: StepStability = st
         self._h = self.dt_s / self.stability.substeps
         self._stability_speed = airspeed_mps
-        self.rhs.set_airspeed(self.airspeed_mps if hasattr(self, "airspeed_mps") else 0.0)
 
     # -- state changes -----------------------------------------------------------------------------
     def reset(self) -> None:
@@ -206,7 +204,7 @@ class Simulator:
 
     def set_state(self, eta=None, eta_d=None, x_a=None) -> None:
         """Overwrite parts of the state (initial conditions for offline runs); checks validity."""
-        n, na = self._n, self.rhs.na
+        n, na = self._n, self.model.n_aero_states
         for value, lo, size, name in ((eta, 0, n, "eta"), (eta_d, n, n, "eta_d"), (x_a, 2 * n, na, "x_a")):
             if value is None:
                 continue
@@ -246,22 +244,22 @@ class Simulator:
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        act, h, u, k = self.actuator, self._h, self._u, self.stability.substeps
+        act, h, k = self.actuator, self._h, self.stability.substeps
         inputs = self._inputs.get(k)
         if inputs is None:
-            inputs = self._inputs[k] = np.zeros((3 * k, self._fast.n_inputs))
+            inputs = self._inputs[k] = np.zeros((3 * k, self.kernel.n_inputs))
         if self.n_flaps > 0 and act.settled_on(self._command):
-            inputs[:] = act.inputs(u)  # servos at rest on their commands: constant inputs
+            inputs[:] = self.inputs()  # servos at rest on their commands: constant inputs
         elif self.n_flaps > 0:  # actuator outputs at the start, middle and end of every sub-step
-            inputs[0] = act.inputs(u)
+            inputs[0] = self.inputs()
             for j in range(k):
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 1] = act.inputs(u)
+                inputs[3 * j + 1] = self.inputs()
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 2] = act.inputs(u)
+                inputs[3 * j + 2] = self.inputs()
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
-        self._fast.step(self.x, U, inputs, self.dt_s, k)
+        self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
         return self._check_validity()
 
@@ -284,7 +282,7 @@ class Simulator:
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        self._fast.step(self.x, U, self.actuator.inputs(self._u), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self.kernel.step(self.x, U, self.inputs(), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
         self.ticks += n_ticks
         return self._check_validity()
 
@@ -300,7 +298,7 @@ class Simulator:
         self.airspeed_mps = U
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
-        self._fast.record(self.x, U, self.actuator.inputs(self._u), every * self.dt_s, every * k, out)
+        self.kernel.record(self.x, U, self.inputs(), every * self.dt_s, every * k, out)
         bad = self._invalid_rows(out)
         if bad < n_samples:
             out = out[:bad + 1]
@@ -308,6 +306,11 @@ class Simulator:
         self.ticks += every * out.shape[0]
         self._check_validity()
         return out
+
+    def inputs(self) -> np.ndarray:
+        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first."""
+        self.actuator.inputs(self._flap_u)
+        return self._u
 
     def _invalid_rows(self, rows: np.ndarray) -> int:
         """Index of the first row outside the validity range (or non-finite), len(rows) if none."""
@@ -568,21 +571,18 @@ def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, lo
 
 
 def _run_reference(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol) -> TimeHistory:
-    dt, rhs, act = sim.dt_s, sim.rhs, sim.actuator
+    dt, kernel, act = sim.dt_s, sim.kernel, sim.actuator
     F, N = sim.n_flaps, sim.n_states
-    forcing = np.zeros(rhs.n + rhs.na)
-    u = np.zeros(3 * F)
+    u = np.zeros(kernel.n_inputs)
     P, n = sim._P, sim._n
 
     def fun(t, y):  # y = [x (aeroelastic), beta (F), beta_t (F)]: the actuators integrated with the wing
-        rhs.set_airspeed(float(speed(t)))
         out = np.empty_like(y)
         if F:
             servo = act.derivative(y[N:N + F], y[N + F:], np.asarray(flaps(t), float).reshape(-1))
-            u[:F], u[F:2 * F], u[2 * F:] = y[N:N + F], servo[:F], servo[F:]
-            rhs.input_forcing(u, forcing)
+            u[:F], u[F:2 * F], u[2 * F:3 * F] = y[N:N + F], servo[:F], servo[F:]
             out[N:] = servo
-        rhs.evaluate(y[:N], forcing, out[:N])
+        kernel.derivative(y[:N], float(speed(t)), u, out[:N])
         return out
 
     lim = sim.limits
