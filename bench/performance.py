@@ -62,7 +62,8 @@ def step_costs(config, ticks: int, baseline_s: float, offline_s: float) -> dict:
     from scipy.integrate import solve_ivp
 
     from wing_sim.dynamics.kernel import FastRHS
-    from wing_sim.dynamics.simulator import Simulator, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import Simulator
 
     p, nonlinear, aero = config
     model = _model(*config)

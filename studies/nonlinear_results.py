@@ -56,7 +56,7 @@ def run(task):
 
 def _simulate(s: dict, path: Path) -> None:
     from wing_sim.dynamics.aeroelastic import build_model
-    from wing_sim.dynamics.simulator import simulate
+    from wing_sim.dynamics.runs import simulate
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), *s["modes"], nonlinear_stiffness=s["stiffness"],
@@ -211,7 +211,7 @@ def _ramp(cache):
     path = Path(cache) / "ramp_41_43.npz"
     if not path.exists():
         from wing_sim.dynamics.aeroelastic import build_model
-        from wing_sim.dynamics.simulator import simulate
+        from wing_sim.dynamics.runs import simulate
         from wing_sim.wing import load_wing
 
         model = build_model(load_wing("hale"), 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True)

@@ -22,7 +22,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from wing_sim.dynamics.simulator import Simulator, simulate
+from wing_sim.dynamics.runs import simulate
+from wing_sim.dynamics.simulator import Simulator
 from wing_sim.ros.node import WingSimNode
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics

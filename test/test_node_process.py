@@ -15,7 +15,8 @@ import yaml
 from std_srvs.srv import Trigger
 from test_node import NODE_UNDER_TEST, Probe
 
-from wing_sim.dynamics.simulator import Simulator, simulate
+from wing_sim.dynamics.runs import simulate
+from wing_sim.dynamics.simulator import Simulator
 from wing_sim_msgs_py import conversions as cv
 
 REPO = Path(__file__).resolve().parent.parent

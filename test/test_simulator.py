@@ -12,7 +12,8 @@ import pytest
 from wing_sim.analysis.lco import poincare_peaks
 from wing_sim.dynamics.actuator import FlapActuator
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.simulator import SimState, Simulator, ValidityLimits, simulate
+from wing_sim.dynamics.runs import simulate
+from wing_sim.dynamics.simulator import SimState, Simulator, ValidityLimits
 from wing_sim.wing import Flap
 
 
@@ -234,7 +235,8 @@ def test_min_substeps_refines_the_step(linear55):
 def test_batched_fixed_run_equals_tick_by_tick():
     """simulate() batches ticks at constant inputs into one compiled call: same numbers as stepping."""
     from wing_sim.dynamics.aeroelastic import build_model
-    from wing_sim.dynamics.simulator import Simulator, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import Simulator
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), 3, 3, nonlinear_stiffness=True, nonlinear_inertia=True)
@@ -254,7 +256,8 @@ def test_batched_fixed_run_equals_tick_by_tick():
 def test_batched_run_is_held_where_tick_by_tick_is():
     """A linear model above flutter leaves the validity range: the batched run stops at the same sample."""
     from wing_sim.dynamics.aeroelastic import build_model
-    from wing_sim.dynamics.simulator import Simulator, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import Simulator
     from wing_sim.wing import load_wing
 
     model = build_model(load_wing("hale"), 2, 2)

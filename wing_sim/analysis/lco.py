@@ -17,11 +17,13 @@ An LCO is a settled, non-decayed window; `LCOResult.is_lco` says so.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Spectrum", "LCOResult", "analyze", "spectrum", "poincare_peaks", "poincare_section", "final_window"]
+__all__ = ["Spectrum", "LCOResult", "analyze", "lco_summary", "spectrum", "poincare_peaks", "poincare_section",
+           "final_window"]
 
 
 @dataclass(frozen=True)
@@ -179,3 +181,33 @@ def analyze(t, y, window_fraction: float = 0.25, min_window_s: float = 10.0, set
         rms=float(np.sqrt(np.mean(yw**2))), frequency_hz=spec.dominant_hz(), growth_ratio=float(growth),
         settled=settled, decayed=decayed, periodic=mult is not None, period_multiplicity=mult,
         peak_spread=spread, peak_times_s=peak_t, peaks=peaks, spectrum=spec)
+
+
+def lco_summary(time_s, tip_deflection_m, tip_twist_rad, valid: bool = True, window_fraction: float = 0.25) -> dict:
+    """The LCO block of `wing-sim simulate --json` (and of `wing-sim bag analyze`) from tip time series.
+
+    time_s (s), tip_deflection_m (m), tip_twist_rad (rad): samples of one run; valid: the run stayed
+    in the model's validity range (an invalid run reports no LCO). Returns lco (amplitudes m / deg,
+    frequency Hz, periodicity; None when there is none), decayed, settled, growth ratios, the
+    analysed window (s), RMS and amplitudes of the settled final window.
+    """
+    time_s = np.asarray(time_s, dtype=float)
+    if time_s.size < 16:
+        return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
+    deflection = analyze(time_s, tip_deflection_m, window_fraction=window_fraction)
+    twist = analyze(time_s, tip_twist_rad, window_fraction=window_fraction)
+    decayed = bool(twist.decayed and deflection.decayed)
+    lco = None
+    if valid and twist.is_lco and deflection.is_lco:
+        lco = {"tip_deflection_amplitude_m": deflection.amplitude,
+               "tip_twist_amplitude_deg": math.degrees(twist.amplitude),
+               "frequency_hz": twist.frequency_hz, "periodic": twist.periodic and deflection.periodic,
+               "period_multiplicity": twist.period_multiplicity,
+               "tip_twist_peak_spread": twist.peak_spread,
+               "spectral_width_hz": twist.spectral_width_hz}
+    return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
+            "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
+            "window_s": list(twist.window_s),
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
+            "frequency_hz": twist.frequency_hz}

@@ -324,31 +324,20 @@ def _model_valid(bag) -> bool:
     return last is None or str(last).lower() != "false"
 
 
-@dataclass(frozen=True)
-class _HistoryView:
-    """What wing_sim.cli.simulate.lco_summary reads from a TimeHistory."""
-
-    time_s: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    valid: bool
-
-
 def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25) -> dict:
     """LCO analysis of the recorded tip deflection and twist, with the definitions and keys of
-    `wing-sim simulate --json` (wing_sim.cli.simulate.lco_summary, wing_sim.analysis.lco: settled final
+    `wing-sim simulate --json` (wing_sim.analysis.lco.lco_summary: settled final
     window, amplitude = half peak-to-peak, dominant FFT frequency, Poincare periodicity), plus
     "final_time_s", "topic", "samples", "resampled", "missing_samples", "valid" (last diagnostics),
     and "spectrum": {"frequency_hz", "tip_deflection_m", "tip_twist_rad"} of the window (arrays).
     """
-    from wing_sim.analysis.lco import final_window, spectrum
-    from wing_sim.cli.simulate import lco_summary
+    from wing_sim.analysis.lco import final_window, lco_summary, spectrum
 
     hist = tip_history(bag, topic, uniform=True)
     if hist.time_s.size < 16:
         raise ValueError(f"bag: {hist.topic} has {hist.time_s.size} samples; the LCO analysis needs >= 16")
     valid = _model_valid(bag)
-    result = lco_summary(_HistoryView(hist.time_s, hist.tip_deflection_m, hist.tip_twist_rad, valid), window_fraction)
+    result = lco_summary(hist.time_s, hist.tip_deflection_m, hist.tip_twist_rad, valid, window_fraction)
     win = final_window(hist.time_s, window_fraction, 10.0)
     spec_d = spectrum(hist.time_s[win], hist.tip_deflection_m[win])
     spec_t = spectrum(hist.time_s[win], hist.tip_twist_rad[win])

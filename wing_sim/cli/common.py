@@ -7,6 +7,8 @@ import sys
 
 import numpy as np
 
+from wing_sim.dynamics.aeroelastic import AERO_MODELS
+
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
            "print_json", "parse_range"]
 
@@ -18,7 +20,7 @@ def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> N
                         help="bending and torsion mode counts (default 5 5)")
     parser.add_argument("--damping", type=float, default=None, help="modal structural damping ratio (overrides file)")
     if aero:
-        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"))
+        parser.add_argument("--aero", default="wagner", choices=tuple(AERO_MODELS))
         parser.add_argument("--states", type=int, default=None, help="Peters 2D inflow states N per element")
         parser.add_argument("--elements", type=int, default=None, help="Peters 2D spanwise elements Z")
         parser.add_argument("--harmonics", type=int, default=None, help="Peters-He 3D harmonics M")

@@ -8,13 +8,12 @@ schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from wing_sim.analysis.lco import lco_summary
 from wing_sim.cli.common import add_marching_arguments, add_model_arguments, marching_limits, model_from_args, print_json
 
-__all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
+__all__ = ["add_arguments", "run", "parse_schedule"]
 
 
 def parse_schedule(text: str, name: str):
@@ -43,31 +42,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
-
-
-def lco_summary(history, window_fraction: float = 0.25) -> dict:
-    """INTERFACES.md `simulate --json` block from a TimeHistory: lco (or None), decayed, window, RMS."""
-    from wing_sim.analysis.lco import analyze
-
-    if history.time_s.size < 16:
-        return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
-    deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
-    twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
-    decayed = bool(twist.decayed and deflection.decayed)
-    lco = None
-    if history.valid and twist.is_lco and deflection.is_lco:
-        lco = {"tip_deflection_amplitude_m": deflection.amplitude,
-               "tip_twist_amplitude_deg": math.degrees(twist.amplitude),
-               "frequency_hz": twist.frequency_hz, "periodic": twist.periodic and deflection.periodic,
-               "period_multiplicity": twist.period_multiplicity,
-               "tip_twist_peak_spread": twist.peak_spread,
-               "spectral_width_hz": twist.spectral_width_hz}
-    return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
-            "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
-            "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
-            "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
-            "frequency_hz": twist.frequency_hz}
 
 
 def plot_history(history, path: str, title: str, window_fraction: float = 0.25) -> None:
@@ -104,7 +78,7 @@ def plot_history(history, path: str, title: str, window_fraction: float = 0.25) 
 
 
 def run(args) -> int:
-    from wing_sim.dynamics.simulator import simulate
+    from wing_sim.dynamics.runs import simulate
 
     limits = marching_limits(args)
     if args.output and not str(args.output).endswith((".csv", ".npz")):
@@ -122,7 +96,7 @@ def run(args) -> int:
                        atol=1e-12, limits=limits, min_substeps=args.substeps)
     if args.output:
         history.save(args.output)
-    summary = lco_summary(history, args.window)
+    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window)
     info = history.info
     result = {**summary, "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
               "speed_mps": float(history.airspeed_mps[-1]), "modes": list(args.modes), "aero_model": model.aero.name,

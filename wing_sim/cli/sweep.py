@@ -49,7 +49,7 @@ def _model(spec: dict):
 def run_speed(task: tuple[dict, float]) -> dict:
     """One airspeed of the sweep: simulate from rest + kick, analyse the settled window (plain dict)."""
     from wing_sim.analysis.lco import analyze
-    from wing_sim.dynamics.simulator import simulate
+    from wing_sim.dynamics.runs import simulate
 
     spec, speed = task
     from wing_sim.dynamics.simulator import ValidityLimits

@@ -19,7 +19,7 @@ from scipy.linalg import expm
 
 from wing_sim.wing import Flap
 
-__all__ = ["FlapActuator", "ACTUATOR_DAMPING_RATIO"]
+__all__ = ["FlapActuator", "ACTUATOR_DAMPING_RATIO", "with_actuators"]
 
 ACTUATOR_DAMPING_RATIO = 0.7
 
@@ -136,3 +136,27 @@ class FlapActuator:
         out[F:2 * F] = self.beta_t
         out[2 * F:] = self.beta_tt
         return out
+
+
+def with_actuators(system, flaps, damping_ratio: float = ACTUATOR_DAMPING_RATIO):
+    """The linear system driven through the servos: (A, B, C, D) with the flap commands (rad) as inputs.
+
+    Appends [beta, beta_t] per flap with beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t (the
+    linear part of `FlapActuator`, no rate or position limits); system: a `LinearSystem` whose
+    first 3F inputs are [beta, beta_t, beta_tt] (further inputs are left out).
+    """
+    A, C = system.A, system.C
+    B = system.B[:, :3 * len(flaps)]
+    n, F = A.shape[0], len(flaps)
+    if F == 0:
+        return A, B, C, np.zeros((C.shape[0], 0))
+    w = np.array([f.bandwidth_rad_s for f in flaps])
+    act_A = np.block([[np.zeros((F, F)), np.eye(F)], [-np.diag(w**2), -np.diag(2.0 * damping_ratio * w)]])
+    act_B = np.vstack([np.zeros((F, F)), np.diag(w**2)])
+    # plant input u = [beta, beta_t, beta_tt] = [x1, x2, act_A[F:] x + act_B[F:] cmd]
+    u_of_x = np.vstack([np.hstack([np.eye(F), np.zeros((F, F))]), np.hstack([np.zeros((F, F)), np.eye(F)]), act_A[F:]])
+    u_of_cmd = np.vstack([np.zeros((2 * F, F)), act_B[F:]])
+    A_aug = np.block([[A, B @ u_of_x], [np.zeros((2 * F, n)), act_A]])
+    B_aug = np.vstack([B @ u_of_cmd, act_B])
+    C_aug = np.hstack([C, np.zeros((C.shape[0], 2 * F))])
+    return A_aug, B_aug, C_aug, np.zeros((C.shape[0], F))

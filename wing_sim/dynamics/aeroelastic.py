@@ -21,14 +21,28 @@ from wing_sim.aero.base import AeroModel, AeroSystem
 from wing_sim.structure.galerkin import Structure, build_structure
 from wing_sim.wing import TypicalSection, Wing
 
-__all__ = ["AeroelasticModel", "LinearSystem", "build_model", "AERO_MODELS"]
+__all__ = ["AeroelasticModel", "LinearSystem", "build_model", "AERO_MODELS", "NODE_AERO_MODELS", "AeroModelEntry"]
 
-# name -> (module, factory); a module may offer `breakpoints_m(wing, **options)` for quadrature edges
+@dataclass(frozen=True)
+class AeroModelEntry:
+    """Where an aerodynamic model lives: module, factory function, and whether the ROS node offers it.
+
+    The module may offer `breakpoints_m(wing, **options)` for quadrature edges (element boundaries).
+    node: the real-time node's `aero_model` parameter accepts it (Peters-He 3D is offline only).
+    """
+
+    module: str
+    factory: str
+    node: bool
+
+
+# The one list of aerodynamic models (the CLI's --aero choices, the node's aero_model values).
 AERO_MODELS = {
-    "wagner": ("wing_sim.aero.wagner", "wagner_model"),
-    "peters2d": ("wing_sim.aero.peters2d", "peters2d_model"),
-    "peters3d": ("wing_sim.aero.peters3d", "peters3d_model"),
+    "wagner": AeroModelEntry("wing_sim.aero.wagner", "wagner_model", node=True),
+    "peters2d": AeroModelEntry("wing_sim.aero.peters2d", "peters2d_model", node=True),
+    "peters3d": AeroModelEntry("wing_sim.aero.peters3d", "peters3d_model", node=False),
 }
+NODE_AERO_MODELS = tuple(name for name, entry in AERO_MODELS.items() if entry.node)
 
 
 @dataclass(frozen=True)
@@ -151,9 +165,9 @@ class AeroelasticModel:
 def _aero_factory(name: str):
     if name not in AERO_MODELS:
         raise ValueError(f"aero_model: unknown model {name!r} (known: {', '.join(AERO_MODELS)})")
-    module_name, factory = AERO_MODELS[name]
-    module = importlib.import_module(module_name)
-    return module, getattr(module, factory)
+    entry = AERO_MODELS[name]
+    module = importlib.import_module(entry.module)
+    return module, getattr(module, entry.factory)
 
 
 def build_model(model: Wing | TypicalSection, bending_modes: int = 1, torsion_modes: int = 1,

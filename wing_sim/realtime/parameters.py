@@ -4,17 +4,20 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "validate_parameters",
+from wing_sim.dynamics.aeroelastic import NODE_AERO_MODELS
+
+__all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "RECORDED_PARAMETERS",
+           "validate_parameters",
            "build_simulator", "linear_stability_speeds"]
 
-AERO_MODELS = ("wagner", "peters2d")
+AERO_MODELS = NODE_AERO_MODELS  # the subset of the library's registry that the node offers
 
 # name: (default, description, kind, range) ; kind in {"rebuild", "live", "startup"}.
 # "rebuild": the change rebuilds the model (state reset to rest) when it builds; otherwise refused.
 # "startup": refused at runtime (restart the node).
 PARAMETER_TABLE = {
     "wing": ("hale", "wing preset name (config/wings) or path to a wing YAML file", "rebuild", None),
-    "aero_model": ("wagner", "aerodynamic model: wagner | peters2d", "rebuild", None),
+    "aero_model": ("wagner", f"aerodynamic model: {' | '.join(NODE_AERO_MODELS)}", "rebuild", None),
     "bending_modes": (5, "number of bending modes P", "rebuild", (1, 8)),
     "torsion_modes": (5, "number of torsion modes Q", "rebuild", (1, 8)),
     "nonlinear_stiffness": (True, "third-order stiffness terms (seed Eqs. 1-2)", "rebuild", None),
@@ -40,6 +43,8 @@ PARAMETER_TABLE = {
 }
 PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
 REBUILD_PARAMETERS = tuple(k for k, v in PARAMETER_TABLE.items() if v[2] == "rebuild")
+# stored with a recording (bag custom_data): what defines the model, and the pacing it ran at
+RECORDED_PARAMETERS = REBUILD_PARAMETERS + ("real_time_factor",)
 
 
 def validate_parameters(values: dict) -> str | None:

@@ -229,7 +229,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
 def summarize(data: np.ndarray, schedule: AirspeedSchedule, kicks, every_s: float, duration_s: float) -> dict:
     """Onset and LCO amplitudes from received samples (columns t, airspeed, twist, deflection)."""
     from wing_sim.analysis.flutter import flutter_analysis
-    from wing_sim.dynamics.simulator import Simulator, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import Simulator
 
     t, u, twist, deflection = data.T if data.size else (np.zeros(0),) * 4
     sim = Simulator.from_params()
@@ -276,7 +277,7 @@ def print_summary(result: dict) -> None:
         print(f"LCO at {lco['airspeed_mps']:.2f} m/s over t = {lco['window_s'][0]:.0f}..{lco['window_s'][1]:.0f} s: "
               f"tip twist amplitude {lco['tip_twist_amplitude_deg']:.2f} deg, "
               f"tip deflection {lco['tip_deflection_amplitude_m']:.3f} m")
-    print(f"offline library run (wing_sim.dynamics.simulator.simulate) at {ref['airspeed_mps']:.1f} m/s: "
+    print(f"offline library run (wing_sim.dynamics.runs.simulate) at {ref['airspeed_mps']:.1f} m/s: "
           f"tip twist {ref['tip_twist_amplitude_deg']:.2f} deg, "
           f"tip deflection {ref['tip_deflection_amplitude_m']:.3f} m")
     bag = result.get("bag_lco", {}).get("lco")

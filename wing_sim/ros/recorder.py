@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
+from wing_sim.realtime.parameters import RECORDED_PARAMETERS
 from wing_sim_msgs_py import topics
 
 __all__ = ["TopicSpec", "resolve_topics", "BagWriter", "WriterStats", "record", "main"]
@@ -309,10 +310,9 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
             signal.signal(s, handler)
 
 
-RECORDED_PARAMETERS = ("wing", "aero_model", "bending_modes", "torsion_modes", "rate_hz", "real_time_factor",
-                       "nonlinear_stiffness", "nonlinear_inertia", "structural_damping")
-"""Parameters of the wing_sim node stored in the bag's custom_data as `wing_sim.param.<name>`
-(`wing-sim bag rrd` draws the wing from `wing` and the modal_state joint counts)."""
+# RECORDED_PARAMETERS (wing_sim.realtime.parameters): the node parameters stored in the bag's
+# custom_data as `wing_sim.param.<name>` (`wing-sim bag rrd` draws the wing from `wing` and the
+# modal_state joint counts).
 
 
 class _ParameterProbe:

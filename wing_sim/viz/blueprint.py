@@ -1,4 +1,4 @@
-"""Default rerun layouts (blueprints) for wing_sim recordings; entity paths come from rerun_stream.
+"""Default rerun layouts (blueprints) for wing_sim recordings; entity paths come from wing_sim.viz.paths.
 
 - `wing_blueprint()`: a live or recorded run on the `sim_time` timeline: the deformed wing in 3D on
   the left; tip deflection and twist, modal amplitudes, inputs, root loads and diagnostics as time
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from wing_sim.viz import rerun_stream as paths
+from wing_sim.viz import paths
 
 if TYPE_CHECKING:
     import rerun.blueprint as rrb

@@ -28,13 +28,8 @@ from __future__ import annotations
 import collections
 import logging
 import math
-import os
-import signal
-import socket
 import subprocess
-import sys
 import threading
-import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,33 +37,35 @@ from urllib.parse import quote
 
 import numpy as np
 
+from wing_sim.viz.geometry import WingGeometry, elastic_axis_points, planform_mesh
+from wing_sim.viz.paths import (  # the entity paths, also importable from here as before
+    AIRSPEED,
+    AIRSPEED_TIMELINE,
+    DIAGNOSTICS,
+    FLAPS,
+    FLUTTER_DAMPING,
+    FLUTTER_FREQUENCY,
+    MODES_BENDING,
+    MODES_ETA,
+    MODES_TORSION,
+    ROOT_BENDING,
+    ROOT_SHEAR,
+    ROOT_TORSION,
+    SIM_TIME,
+    TIP_DEFLECTION,
+    TIP_TWIST,
+    WING,
+    WING_AXIS,
+    WING_SURFACE,
+    WING_UNDEFORMED,
+)
+from wing_sim.viz.paths import __all__ as PATHS
+from wing_sim.viz.process import finish_rrd, rerun_executable, start_server
+
 __all__ = [
     "Sink", "parse_sink", "WingGeometry", "elastic_axis_points", "planform_mesh", "WingStream",
-    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd",
-    "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
-    "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
-    "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
+    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", *PATHS,
 ]
-
-SIM_TIME = "sim_time"
-AIRSPEED_TIMELINE = "airspeed"
-WING = "/wing"
-WING_AXIS = "/wing/elastic_axis"
-WING_SURFACE = "/wing/surface"
-WING_UNDEFORMED = "/wing/undeformed"
-TIP_DEFLECTION = "/tip/deflection_m"
-TIP_TWIST = "/tip/twist_rad"
-MODES_BENDING = "/modes/bending_m"
-MODES_TORSION = "/modes/torsion_rad"
-MODES_ETA = "/modes/eta"          # all of eta, when the bending/torsion split is not known
-AIRSPEED = "/inputs/airspeed_mps"
-FLAPS = "/inputs/flap_rad"
-ROOT_SHEAR = "/loads/root_shear_n"
-ROOT_BENDING = "/loads/root_bending_moment_nm"
-ROOT_TORSION = "/loads/root_torsion_nm"
-DIAGNOSTICS = "/diagnostics"
-FLUTTER_DAMPING = "/flutter/damping_ratio"
-FLUTTER_FREQUENCY = "/flutter/frequency_rad_s"
 
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 DEFAULT_WEB_PORT = 9090
@@ -168,184 +165,6 @@ def parse_sink(spec: str | Sink | None) -> Sink:
         return Sink("serve", web_port=web, grpc_port=grpc)
     raise ValueError(f"rerun: unknown sink {text!r}; expected one of off, save:PATH, connect[:URL], spawn, "
                      "serve[:WEB_PORT[:GRPC_PORT]]")
-
-
-def rerun_executable() -> str:
-    """Path of the rerun viewer/server binary shipped with rerun-sdk (rerun_cli), else 'rerun'."""
-    try:
-        import rerun_cli
-
-        binary = Path(rerun_cli.__file__).parent / "rerun"
-        if binary.is_file():
-            return str(binary)
-    except ImportError:
-        pass
-    return "rerun"
-
-
-def _set_parent_death_signal() -> None:  # runs in the child before exec (Linux)
-    try:
-        import ctypes
-
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
-
-
-def _start_server(web_port: int, grpc_port: int, memory_limit: str) -> subprocess.Popen:
-    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its gRPC port accepts connections."""
-    cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
-           "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit]
-    proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            preexec_fn=_set_parent_death_signal if os.name == "posix" else None)
-    deadline = time.monotonic() + 15.0
-    while time.monotonic() < deadline:
-        if proc.poll() is not None:
-            err = proc.stderr.read().decode(errors="replace").strip().splitlines()[-3:]
-            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)}")
-        for port in (grpc_port, web_port):
-            try:
-                socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
-            except OSError:
-                break
-        else:
-            return proc
-        time.sleep(0.05)
-    proc.kill()
-    raise RuntimeError(f"rerun: the viewer server did not listen on 127.0.0.1:{grpc_port}/{web_port} within 15 s")
-
-
-# The footer pass, run by a small Python child (argv: rerun executable, PATH, TMP): `rerun rrd
-# filter` as its child (so that its peak RSS comes from wait4, not polluted by a fork of this
-# process), then the rename; prints that peak in KiB.
-_FINISH_SCRIPT = """
-import os, subprocess, sys
-exe, path, tmp = sys.argv[1:4]
-proc = subprocess.Popen([exe, "rrd", "filter", path, "-o", tmp], stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL)
-_, status, usage = os.wait4(proc.pid, 0)
-code = os.waitstatus_to_exitcode(status)
-if code == 0:
-    os.replace(tmp, path)
-elif os.path.exists(tmp):
-    os.remove(tmp)
-print(usage.ru_maxrss, flush=True)
-sys.exit(code)
-"""
-
-
-def finish_rrd(path) -> dict:
-    """Add the RRD footer (the manifest of every chunk) to a complete recording saved without one.
-
-    A child process in its own session runs `rerun rrd filter PATH -o TMP` (a streaming copy that
-    writes the footer; chunks unchanged) and renames TMP over PATH, so neither an interrupt nor the
-    end of this process leaves a half-written file: PATH is the footerless recording until the
-    rename. Needs free disk space for one copy. Returns {"seconds", "peak_rss_mb" (of the `rerun rrd
-    filter` process, MB = 10^6 bytes), "bytes"}; RuntimeError (PATH left as it was) if it fails."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"finish_rrd: path {str(path)!r} is not a file")
-    tmp = path.with_name(f".{path.name}.footer.rrd")
-    t0 = time.monotonic()
-    proc = subprocess.Popen([sys.executable, "-c", _FINISH_SCRIPT, rerun_executable(), str(path), str(tmp)],
-                            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    out, err = proc.communicate()   # an interrupt here leaves the child to finish the file on its own
-    if proc.returncode != 0:
-        tail = err.strip().splitlines()[-3:]
-        raise RuntimeError(f"rerun: adding the footer to {path} failed ({proc.returncode}): {' | '.join(tail)}")
-    peak_kib = int(out.split()[-1])
-    return {"seconds": round(time.monotonic() - t0, 3), "peak_rss_mb": round(peak_kib * 1024 / 1e6, 1),
-            "bytes": path.stat().st_size}
-
-
-# ----------------------------------------------------------------------------- geometry
-
-@dataclass(frozen=True)
-class WingGeometry:
-    """What drawing the wing needs (SI): span stations (N,) m; semichord b m; elastic axis a
-    (semichords aft of mid-chord); bending shapes (N, P) and torsion shapes (N, Q) at the stations,
-    so that v(s) = bending_shapes @ q (m, up) and phi(s) = torsion_shapes @ p (rad, nose up)."""
-
-    span_m: np.ndarray
-    semi_chord_m: float
-    elastic_axis_a: float
-    bending_shapes: np.ndarray
-    torsion_shapes: np.ndarray
-
-    def __post_init__(self):
-        n = np.asarray(self.span_m).size
-        if n < 2:
-            raise ValueError(f"span_m: need at least 2 stations, got {n}")
-        if not self.semi_chord_m > 0:
-            raise ValueError(f"semi_chord_m must be > 0, got {self.semi_chord_m}")
-        for name in ("bending_shapes", "torsion_shapes"):
-            shape = np.shape(getattr(self, name))
-            if len(shape) != 2 or shape[0] != n:
-                raise ValueError(f"{name} must be ({n}, modes), got {shape}")
-
-    @property
-    def n_bending(self) -> int:
-        return self.bending_shapes.shape[1]
-
-    @property
-    def n_torsion(self) -> int:
-        return self.torsion_shapes.shape[1]
-
-    @classmethod
-    def cantilever(cls, semi_span_m: float, semi_chord_m: float, elastic_axis_a: float,
-                   n_bending: int, n_torsion: int, n_stations: int = 41) -> WingGeometry:
-        """Uniform clamped-free wing with the model's beam mode shapes (wing_sim.structure.beam_modes)."""
-        from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
-
-        if not semi_span_m > 0:
-            raise ValueError(f"semi_span_m must be > 0, got {semi_span_m}")
-        s = np.linspace(0.0, float(semi_span_m), int(n_stations))
-        return cls(s, float(semi_chord_m), float(elastic_axis_a),
-                   bending_shapes(s, semi_span_m, n_bending), torsion_shapes(s, semi_span_m, n_torsion))
-
-    @classmethod
-    def from_model(cls, wing, n_bending: int = 1, n_torsion: int = 1, n_stations: int = 41) -> WingGeometry:
-        """From a wing_sim.wing.Wing (cantilever) or TypicalSection (a rigid unit-width section
-        with eta = [h, theta])."""
-        if hasattr(wing, "semi_span_m"):
-            return cls.cantilever(wing.semi_span_m, wing.semi_chord_m, wing.elastic_axis_a,
-                                  n_bending, n_torsion, n_stations)
-        ones = np.ones((2, 1))
-        return cls(np.array([0.0, 1.0]), float(wing.semi_chord_m), float(wing.elastic_axis_a), ones, ones)
-
-    def deformed(self, eta) -> tuple[np.ndarray, np.ndarray]:
-        """(v (N,) m, phi (N,) rad) of generalized coordinates eta = [q (P), p (Q)]."""
-        eta = np.asarray(eta, dtype=float)
-        p = self.n_bending
-        if eta.size != p + self.n_torsion:
-            raise ValueError(f"eta must have {p + self.n_torsion} entries (P={p}, Q={self.n_torsion}), got {eta.size}")
-        return self.bending_shapes @ eta[:p], self.torsion_shapes @ eta[p:]
-
-
-def elastic_axis_points(span_m, v_m, exaggeration: float = 1.0) -> np.ndarray:
-    """(N, 3) points (0, s, k v) of the deformed elastic axis in wing_root, m."""
-    s = np.asarray(span_m, dtype=float)
-    return np.column_stack([np.zeros_like(s), s, exaggeration * np.asarray(v_m, dtype=float)])
-
-
-def planform_mesh(geometry: WingGeometry, v_m, phi_rad, exaggeration: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """Twisted planform surface: vertices (2N, 3) (leading edges then trailing edges) and triangles
-    (2(N-1), 3). A chord point x (m, forward of the elastic axis; LE at b(1+a), TE at -b(1-a)) of
-    station s goes to (x cos(k phi), s, k v + x sin(k phi)) (nose-up phi lifts the leading edge)."""
-    s = np.asarray(geometry.span_m, dtype=float)
-    n = s.size
-    b, a = geometry.semi_chord_m, geometry.elastic_axis_a
-    v = exaggeration * np.asarray(v_m, dtype=float)
-    phi = exaggeration * np.asarray(phi_rad, dtype=float)
-    c, sn = np.cos(phi), np.sin(phi)
-    verts = np.empty((2 * n, 3))
-    for row, x in ((slice(0, n), b * (1.0 + a)), (slice(n, 2 * n), -b * (1.0 - a))):
-        verts[row, 0] = x * c
-        verts[row, 1] = s
-        verts[row, 2] = v + x * sn
-    i = np.arange(n - 1)
-    tris = np.concatenate([np.column_stack([i, i + 1, i + n]), np.column_stack([i + 1, i + n + 1, i + n])])
-    return verts, tris.astype(np.uint32)
 
 
 # ----------------------------------------------------------------------------- buffered scalar series
@@ -493,7 +312,7 @@ class WingStream:
         elif kind == "spawn":
             rec.spawn(default_blueprint=blueprint, executable_path=rerun_executable())
         elif kind == "serve":
-            self._server = _start_server(self.sink.web_port, self.sink.grpc_port, server_memory_limit)
+            self._server = start_server(self.sink.web_port, self.sink.grpc_port, server_memory_limit)
             grpc_url = f"rerun+http://127.0.0.1:{self.sink.grpc_port}/proxy"
             rec.connect_grpc(grpc_url, default_blueprint=blueprint)
             self.viewer_url = f"http://127.0.0.1:{self.sink.web_port}/?url={quote(grpc_url, safe='')}"

@@ -1,0 +1,30 @@
+"""Entity paths and timelines of wing_sim's rerun recordings (what `rerun_stream` logs, `blueprint` lays out).
+
+Plain strings only, so that the layouts and the stream share them without importing each other.
+"""
+
+__all__ = [
+    "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
+    "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
+    "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
+]
+
+SIM_TIME = "sim_time"
+AIRSPEED_TIMELINE = "airspeed"
+WING = "/wing"
+WING_AXIS = "/wing/elastic_axis"
+WING_SURFACE = "/wing/surface"
+WING_UNDEFORMED = "/wing/undeformed"
+TIP_DEFLECTION = "/tip/deflection_m"
+TIP_TWIST = "/tip/twist_rad"
+MODES_BENDING = "/modes/bending_m"
+MODES_TORSION = "/modes/torsion_rad"
+MODES_ETA = "/modes/eta"          # all of eta, when the bending/torsion split is not known
+AIRSPEED = "/inputs/airspeed_mps"
+FLAPS = "/inputs/flap_rad"
+ROOT_SHEAR = "/loads/root_shear_n"
+ROOT_BENDING = "/loads/root_bending_moment_nm"
+ROOT_TORSION = "/loads/root_torsion_nm"
+DIAGNOSTICS = "/diagnostics"
+FLUTTER_DAMPING = "/flutter/damping_ratio"
+FLUTTER_FREQUENCY = "/flutter/frequency_rad_s"
