@@ -4,8 +4,8 @@
   `make test`'s, or one from the PID), made exclusive among concurrent runs on this machine by a lock
   file, with discovery kept on this machine, so concurrent runs never see each other's nodes; child
   processes inherit them.
-- Fixtures to start a second process with the venv's python and a clean environment (PLATFORM-NOTES:
-  a child that inherits `_ROS_WHEELS_BOOTSTRAP_COMPLETE` without the ROS library path cannot import rclpy).
+- Fixtures to start a second process with the venv's python and a clean environment (the ROS
+  wheels' bootstrap: a child that inherits `_ROS_WHEELS_BOOTSTRAP_COMPLETE` without the ROS library path cannot import rclpy).
 """
 from __future__ import annotations
 

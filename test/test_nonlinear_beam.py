@@ -1,6 +1,6 @@
 """Nonlinear beam terms (wing_sim.structure.nonlinear) against independent quadrature of the field energies.
 
-The reference energies are written here from the field expressions of MODEL.md section 1,
+The reference energies are written here from the field expressions of the energies (docs/model.md, "Structure"),
     T4 = 1/2 int [ m u_t^2 + j3 v'^2 v_t'^2 ] ds,  u_t(s) = -int_0^s v' v_t' ds,
     V4 = 1/2 int [ D33 v'^2 v''^2 + (D22 - D33) phi^2 v''^2 ] ds,
 on a uniform grid with (cumulative) Simpson rules and beam_modes shapes, not the module's tensors or

@@ -3,7 +3,7 @@
 Every `*_msg` builder takes a stamp (builtin_interfaces/Time, or seconds as a float) and returns a
 new message; every `*_from_msg` reader returns plain data (a frozen dataclass of floats/arrays).
 JointState messages fill position, velocity AND effort (effort zeros where unused): rclpy's
-serializer pads an empty last array in a way rosbags' CDR reader rejects (PLATFORM-NOTES).
+serializer pads an empty last array in a way rosbags' CDR reader rejects.
 
 Frame `wing_root` (topics.FRAME_ROOT): x forward, y root -> tip along the undeformed elastic axis,
 z up. Bending v (m, up) is +z; a nose-up twist phi (rad) is a rotation of -phi about +y; a tip-up

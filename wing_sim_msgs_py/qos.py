@@ -1,6 +1,6 @@
 """QoS profile of each wing_sim topic (keys are `topics.Endpoint.qos`).
 
-- command: RELIABLE, KEEP_LAST 10, VOLATILE (INTERFACES.md: subscriptions RELIABLE depth 10).
+- command: RELIABLE, KEEP_LAST 10, VOLATILE (docs/ros_interface.md).
 - state: RELIABLE, KEEP_LAST 1000 (1 s of history at 1 kHz: a recorder that falls behind under load
   catches up instead of losing samples; ~1 MB per topic). A RELIABLE writer also serves
   BEST_EFFORT readers (e.g. a sensor-data subscriber in PlotJuggler).

@@ -13,7 +13,7 @@ Lift per unit span l = rho U Gamma; total lift L = pi rho U^2 s^2 A_1, C_L = pi 
 AR = (2s)^2 / S. A symmetric load (cantilever on a reflection plane) needs only odd n.
 
 This module shares no code with the Peters-He model: it is the independent steady check of
-`wing_sim.aero.peters3d` (MODEL.md §2.3).
+`wing_sim.aero.peters3d` (docs/model.md, "Aerodynamics").
 """
 from __future__ import annotations
 

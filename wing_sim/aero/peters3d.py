@@ -1,4 +1,4 @@
-"""Peters-He 3D finite-state inflow for a fixed cantilever wing (seed §2.2.2, Eqs. 21-25; MODEL.md §2.3).
+"""Peters-He 3D finite-state inflow for a fixed cantilever wing (seed §2.2.2, Eqs. 21-25; docs/model.md).
 
 Peters & He (1991, 1995), "Finite state induced flow models II: three-dimensional rotor disk";
 Nibbelink (1992) / Nibbelink & Peters (1993) for the fixed wing.

@@ -1,4 +1,4 @@
-"""Strip-theory pieces shared by every aerodynamic model (seed Eqs. 4-5, 8, 15-16; MODEL.md §2, §2.4).
+"""Strip-theory pieces shared by every aerodynamic model (seed Eqs. 4-5, 8, 15-16; docs/model.md).
 
 At each span station (v up, phi nose up, a = EA aft of mid-chord, flap hinge c, deflection beta
 trailing-edge down, all in semichords b):

@@ -3,7 +3,7 @@
 Jones' approximation Phi(tau) = 1 - a1 e^(-b1 tau) - a2 e^(-b2 tau), tau = U t / b, turns Duhamel's
 integral into lag states: L_c = 2 pi rho U b [ Phi(0) w + sum_i a_i b_i (U/b) lambda_i ],
 lambda_i_t + (b_i U / b) lambda_i = w(s, t), M_c = b (1/2 + a) L_c (seed Eqs. 4-5 print the lag term as
--2 pi b^2 rho U [gamma lambda]: factor and sign misprinted, MODEL.md §2.1).
+-2 pi b^2 rho U [gamma lambda]: factor and sign misprinted there).
 
 lambda_i(s, t) is a field along the span. The downwash w(s, t) lies in the span of a few station
 shapes (bending shapes through -v_t, torsion shapes through U phi + b(1/2 - a) phi_t, flap

@@ -2,7 +2,7 @@
 
 Settled final window: the last `window_fraction` (default 25 %) of the record, at least
 `min_window_s` long (default 10 s or the whole record if shorter). Within it:
-- amplitude = half the peak-to-peak value (INTERFACES.md), mean, RMS (about zero, as the seed's Fig. 15);
+- amplitude = half the peak-to-peak value (docs/model.md), mean, RMS (about zero, as the seed's Fig. 15);
 - growth ratio = amplitude of the window's second half / amplitude of its first half: settled when
   within 1 +- settle_tol (2 %); decayed when the amplitude is below decay_floor (1e-3) times the
   record's largest |y|, or when the growth ratio is below 1 - settle_tol and the amplitudes of the

@@ -2,7 +2,7 @@
 
 The independent check of the state-space aerodynamic models. Nothing here uses the time-domain
 code (wing_sim/aero/strip.py, wagner.py): the sectional loads are written directly from
-Theodorsen (NACA Report 496) in the seed's convention (MODEL.md section 2): lift L up, moment M
+Theodorsen (NACA Report 496) in the seed's convention (docs/model.md): lift L up, moment M
 about the elastic axis nose up, v up, phi nose up, a = elastic axis aft of mid-chord (semichords),
 w = -v_t + U phi + b (1/2 - a) phi_t the downwash at 3/4 chord:
 

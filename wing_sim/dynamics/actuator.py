@@ -1,4 +1,4 @@
-"""Flap actuators: 2nd-order servo with rate limit and saturation, one per flap (MODEL.md §2.4).
+"""Flap actuators: 2nd-order servo with rate limit and saturation, one per flap (docs/model.md).
 
 For each flap, with natural frequency w = Flap.bandwidth_rad_s and damping ratio zeta (0.7):
 

@@ -1,6 +1,6 @@
 """wing_sim_node: the aeroelastic model in a ROS 2 graph, stepped at a fixed rate in real time.
 
-A thin layer over `wing_sim.dynamics.simulator.Simulator` (INTERFACES.md "Node", docs/ros_interface.md):
+A thin layer over `wing_sim.dynamics.simulator.Simulator` (docs/ros_interface.md):
 every tick advances simulated time by exactly 1/rate_hz s; ticks are paced against an ABSOLUTE
 wall-clock schedule (tick k is due at t0 + k / (rate_hz * real_time_factor)), so a late wake-up runs
 the ticks it owes (at most `max_catchup_ticks` per wake-up) instead of losing them; a backlog

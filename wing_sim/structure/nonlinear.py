@@ -1,6 +1,6 @@
 """Third-order nonlinear terms of the inextensional cantilever beam (seed Eqs. 1-2 / A.21-A.22).
 
-Derived from the Lagrangian of MODEL.md section 1 expanded to 4th order in the amplitudes (so the
+Derived from the Lagrangian of docs/model.md ("Structure") expanded to 4th order in the amplitudes (so the
 modal equations are 3rd order), projected on the Galerkin modes of a `ModalBasis`
 (v = Phi q, phi = Theta p; eta = [q (m), p (rad)]). Derivation: docs/nonlinear_beam.md.
 
