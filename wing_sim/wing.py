@@ -1,6 +1,6 @@
 """Wing and typical-section descriptions: YAML in, validated plain data out (SI units).
 
-A wing file describes a uniform cantilever wing (README, "Offline analyses"; config/wings/); a file with
+A wing file describes a uniform cantilever wing (docs/wing_files.md; presets in config/wings/); a file with
 `kind: typical_section` describes a 2-DOF section per unit span (seed Table 2). Loading refuses
 a missing, unknown, non-numeric, non-positive or unit-inconsistent value, a value outside the
 physical range the model is meant for (`PHYSICAL_RANGES`, cross-checks in `_check_wing_physics`),
