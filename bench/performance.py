@@ -2,7 +2,7 @@
 
 - cost of one fixed step (dt = 1 ms) and the real-time factor for (P, Q) = (1,1), (3,3), (5,5), (8,8),
   linear and nonlinear, Wagner and Peters 2D (N = 8, Z = 5): the compiled kernel alone
-  (`FastRHS.step`), the `Simulator.step` a node calls every tick (actuator, checks: Python), and a
+  (`FastRHS.step`, wing_sim.dynamics.kernel), the `Simulator.step` a node calls every tick (actuator, checks: Python), and a
   60 s offline `simulate()` run from scratch (constant inputs: the kernel records whole stretches);
 - the same simulation with scipy's solve_ivp (RK45, rtol 1e-6 and DOP853, rtol 1e-9) on the same
   compiled right-hand side, as the baseline, and the ratio;
@@ -184,14 +184,33 @@ def markdown(data: dict) -> str:
     return "\n".join(rows) + "\n"
 
 
-def compare(current: dict, earlier_path: Path) -> None:
+COMPARED = ("kernel_us_per_tick", "simulator_us_per_tick", "offline_us_per_tick")
+
+
+def compare(current: dict, earlier_path: Path, tolerance: float = 0.05) -> list[str]:
+    """Print each config's kernel, Simulator.step and offline cost per tick against an earlier run.
+
+    Returns the rows more than `tolerance` (5 %) slower than before (also marked in the table).
+    """
     earlier = json.loads(earlier_path.read_text())
     old = {(r["aero"], r["P"], r["nonlinear"]): r for r in earlier.get("steps", [])}
+    slower = []
+    print("| aero | P=Q | nonlinear | " + " | ".join(f"{k} now / before (ratio)" for k in COMPARED) + " |")
+    print("|---|---|---|" + "---|" * len(COMPARED))
     for r in current["steps"]:
         e = old.get((r["aero"], r["P"], r["nonlinear"]))
-        if e:
-            print(f"{r['aero']:8s} P=Q={r['P']} nl={r['nonlinear']!s:5s} offline us/tick {r['offline_us_per_tick']:.1f} "
-                  f"vs {e['offline_us_per_tick']:.1f} (ratio {r['offline_us_per_tick'] / e['offline_us_per_tick']:.2f})")
+        if not e:
+            continue
+        cells = []
+        for key in COMPARED:
+            ratio = r[key] / e[key]
+            flag = " SLOWER" if ratio > 1.0 + tolerance else ""
+            if flag:
+                slower.append(f"{r['aero']} P={r['P']} nonlinear={r['nonlinear']} {key}")
+            cells.append(f"{r[key]:.2f} / {e[key]:.2f} ({ratio:.2f}){flag}")
+        print(f"| {r['aero']} | {r['P']} | {r['nonlinear']} | " + " | ".join(cells) + " |")
+    print(f"rows more than {tolerance:.0%} slower: {len(slower)}" + (": " + "; ".join(slower) if slower else ""))
+    return slower
 
 
 def main() -> int:
