@@ -104,9 +104,8 @@ def _steps_finitely(wing) -> bool:
     eigenvalues at 20 m/s are finite."""
     if wing.kind == "typical_section":
         from wing_sim.dynamics.aeroelastic import build_model
-        from wing_sim.dynamics.integrators import AeroelasticRHS
 
-        return bool(np.all(np.isfinite(AeroelasticRHS(build_model(wing)).linear_eigenvalues(20.0))))
+        return bool(np.all(np.isfinite(np.linalg.eigvals(build_model(wing).linear_system(20.0).A))))
     from wing_sim.dynamics.simulator import Simulator
 
     sim = Simulator.from_params(wing=wing, dt_s=1e-3)
