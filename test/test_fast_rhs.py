@@ -37,11 +37,12 @@ def test_kernel_matches_assembly(modes, stiffness, inertia):
 
 
 def test_inputs_sampled_within_the_step_keep_fourth_order():
-    """A flap moving as sin(w t): sampling u at start/middle/end gives RK4's h^4 error; holding it, h^1."""
+    """A flap and a gust moving as sin(w t): sampling u at start/middle/end gives RK4's h^4 error; holding it, h^1."""
     model = build_model(load_wing("hale"), 2, 2)
     fast = FastRHS(model)
     w, U, T = 20.0, 20.0, 0.2
-    beta = lambda t: np.array([0.02 * np.sin(w * t), 0.02 * w * np.cos(w * t), -0.02 * w * w * np.sin(w * t)])
+    beta = lambda t: np.array([0.02 * np.sin(w * t), 0.02 * w * np.cos(w * t), -0.02 * w * w * np.sin(w * t),
+                               0.5 * np.sin(w * t)])
 
     def run(substeps, sampled):
         x = np.zeros(model.n_states)
@@ -80,9 +81,10 @@ def test_aerodynamics_off_is_the_beam_in_vacuo(hale):
 
 
 def test_the_input_count_comes_from_the_assembled_operator(hale):
-    """The kernel takes as many inputs as the operator has Fu/Bu columns (3F today), and checks it."""
+    """The kernel takes as many inputs as the operator has Fu/Bu columns, and checks it: the 3F flap
+    inputs and the gust velocity that the assembly appends (wing_sim.aero.gust), with no kernel change."""
     model = build_model(hale, 2, 2)
     fast = FastRHS(model)
-    assert fast.n_inputs == model.n_inputs == model.aero.coefficients[0].Fu.shape[1] == 3 * model.n_flaps
+    assert fast.n_inputs == model.n_inputs == model.aero.coefficients[0].Fu.shape[1] == 3 * model.n_flaps + 1
     with pytest.raises(ValueError, match="u: expected"):
         fast.derivative(np.zeros(model.n_states), 20.0, np.zeros(model.n_inputs + 1))

@@ -9,6 +9,7 @@ The public API (what a Python user imports; every quantity in SI units):
     simulate(model, duration_s, airspeed)    nonlinear time response (TimeHistory)
     lco_summary(t, deflection, twist)        limit-cycle amplitude and frequency of a response
     Simulator                                the stateful fixed-step stepper the ROS node runs
+    package_version()                        the installed distribution's version
 
 The layers below (wing_sim.structure, .aero, .dynamics, .analysis, .viz, .bags, .realtime, .cli,
 .ros) are importable directly; only wing_sim.ros needs rclpy. Names are loaded on first use, so
@@ -19,7 +20,7 @@ from __future__ import annotations
 import importlib
 
 __all__ = ["load_wing", "build_model", "flutter_analysis", "linearize", "simulate", "lco_summary", "Simulator",
-           "AERO_MODELS"]
+           "AERO_MODELS", "package_version"]
 
 _WHERE = {
     "load_wing": "wing_sim.wing",
@@ -35,6 +36,16 @@ _WHERE = {
 def linearize(model, airspeed_mps: float):
     """The model's linear state space at airspeed U (m/s): `AeroelasticModel.linear_system` (A, B, C, D, labels)."""
     return model.linear_system(airspeed_mps)
+
+
+def package_version() -> str:
+    """The installed distribution's version (setup.py), e.g. '0.1.0'; 'unknown' when not installed."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("wing_sim")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def __getattr__(name: str):

@@ -399,7 +399,7 @@ def to_rrd(bag, output, wing=None, exaggeration: float = 1.0, wing_rate_hz: floa
     model, p, q = _wing_from_bag(bag, wing, modal_names)
     geometry = None
     if model is not None:
-        from wing_sim.viz.rerun_stream import WingGeometry
+        from wing_sim.viz.geometry import WingGeometry
 
         geometry = WingGeometry.from_model(model, p, q)
     stream = WingStream(f"save:{output}", geometry, n_bending=p, application_id=application_id,

@@ -1,9 +1,10 @@
 """wing-sim linearize: the linear aeroelastic system at an airspeed, exported for control design.
 
 The .npz holds A, B, C, D and the state/input/output labels (x' = A x + B u, y = C x + D u;
-u = [beta, beta_t, beta_tt] per flap, y = tip deflection m, twist rad and their rates), plus
-A_act, B_act, C_act, D_act: the same plant with each flap's 2nd-order actuator appended, so that the
-input is the commanded flap angle (rad) — the form python-control or MATLAB would want.
+u = [beta, beta_t, beta_tt] per flap and the vertical gust velocity w_g (m/s, last column: B_w),
+y = tip deflection m, twist rad and their rates), plus A_act, B_act, C_act, D_act: the same plant
+with each flap's 2nd-order actuator appended, so that the inputs are the commanded flap angles (rad)
+and w_g — the form python-control or MATLAB would want.
 """
 from __future__ import annotations
 

@@ -3,7 +3,8 @@
 `simulate(model, duration, airspeed, flap_command)` marches from rest (or a given displacement) with
 a tip-velocity kick and further kicks at given times, by one of two integrators:
 
-- 'fixed': the `Simulator` itself (the compiled RK4 of the real-time node, dt_s per tick), airspeed
+- 'fixed': the `Simulator` itself (the compiled RK4 of the real-time node, dt_s per tick; also with
+  vertical gusts and turbulence, `wing_sim.disturbances`), airspeed
   and flap command sampled at mid-tick and held over the tick, the command through the discrete
   actuators. Constant inputs are batched: whole stretches between kicks run in one compiled call,
   with the same arithmetic as tick-by-tick stepping.
@@ -22,6 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.dynamics.simulator import Simulator, ValidityLimits
 
 __all__ = ["TimeHistory", "simulate"]
@@ -45,18 +47,26 @@ class TimeHistory:
     valid: bool = True
     reason: str = ""
     info: dict = field(default_factory=dict)
+    gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
+    root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
 
     def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, flaps, modal amplitudes and rates."""
+        """Named 1-D columns: time, airspeed, tip outputs, gust velocity and root bending moment (when
+        recorded), flaps, modal amplitudes and rates, each name ending in its unit as in `wing-sim bag csv`
+        (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
         cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
                 "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
                 "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
+        for name in ("gust_mps", "root_bending_moment_nm"):
+            if getattr(self, name) is not None:
+                cols["gust_velocity_mps" if name == "gust_mps" else name] = getattr(self, name)
         for f in range(self.flap_rad.shape[1]):
             cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
+        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
         for k, name in enumerate(self.mode_names):
-            cols[name] = self.eta[:, k]
+            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
         for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate"] = self.eta_d[:, k]
+            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
         return cols
 
     def save(self, path: str) -> None:
@@ -94,14 +104,17 @@ def _as_function(value, name: str, size: int | None = None) -> Callable[[float],
 def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick_tip_velocity_mps: float = 0.5,
              kicks: tuple[tuple[float, float], ...] = (), eta0=None, integrator: str = "fixed", dt_s: float = 0.001,
              sample_dt_s: float = 0.005, limits: ValidityLimits = ValidityLimits(), method: str = "DOP853",
-             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1) -> TimeHistory:
+             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1, gusts=(),
+             turbulence=None) -> TimeHistory:
     """Time response of `model` over [0, duration_s] (SI units), sampled every sample_dt_s.
 
     airspeed_mps: a number or a function of time t (s); flap_command_rad: None, a (F,) array or a
     function of t giving one; kick_tip_velocity_mps: the initial perturbation (tip velocity through
     the first bending mode, `Simulator.kick`); kicks: further (time_s, tip_velocity_mps) impulses;
     eta0: an initial displacement (n,) instead of/with the kick; min_substeps: RK4 sub-steps per dt_s
-    at least (fixed integrator).
+    at least (fixed integrator); gusts: `OneMinusCosineGust`s, turbulence: a `TurbulenceSpec` or None
+    (wing_sim.disturbances; w_g sampled at the ticks and linearly interpolated within each, as in the
+    node, fixed integrator only).
     integrator 'fixed': the `Simulator` (RK4, dt_s; airspeed and flap command sampled at mid-tick and
     held over the tick, the command through the discrete actuators); 'reference': solve_ivp (method,
     rtol, atol) on the wing together with the continuous-time actuator law
@@ -126,7 +139,12 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
         sim.set_state(eta=eta0)
     sim.kick(kick_tip_velocity_mps)
     start = time.perf_counter()
-    if integrator == "fixed":
+    gust_input = GustInput(dt_s, turbulence, gusts)
+    if gust_input.active and integrator != "fixed":
+        raise ValueError("gusts / turbulence: need the fixed-step integrator (w_g is given per tick)")
+    if gust_input.active:
+        history = _run_gust(sim, n_ticks, every, speed, flaps, kick_ticks, gust_input)
+    elif integrator == "fixed":
         history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks)
     else:
         history = _run_reference(sim, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol)
@@ -139,14 +157,53 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
     return history
 
 
-def _history(sim: Simulator, times, states, speeds, flaps, valid, reason) -> TimeHistory:
+def _history(sim: Simulator, times, states, speeds, flaps, valid, reason, gust=None) -> TimeHistory:
     X = np.array(states).reshape(len(times), -1)
     n = sim.model.n_modes
     tip = np.array([sim.tip(x) for x in X]).reshape(len(times), 4)
     return TimeHistory(time_s=np.array(times), eta=X[:, :n], eta_d=X[:, n:2 * n], x_a=X[:, 2 * n:],
                        airspeed_mps=np.array(speeds), flap_rad=np.array(flaps).reshape(len(times), sim.n_flaps),
                        tip_deflection_m=tip[:, 0], tip_twist_rad=tip[:, 1], tip_deflection_rate_mps=tip[:, 2],
-                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason)
+                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason,
+                       gust_mps=None if gust is None else np.array(gust, dtype=float),
+                       root_bending_moment_nm=sim.root_bending_moments(X))
+
+
+def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: GustInput,
+              chunk_ticks: int = 200_000) -> TimeHistory:
+    """_run_fixed with a vertical gust: w_g from `gust` at the ticks. Constant airspeed and command:
+    stretches between kicks in compiled calls (`Simulator.record_gust`, the same arithmetic as
+    tick-by-tick `step`s, validity checked on the samples); otherwise tick by tick."""
+    dt = sim.dt_s
+    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], []
+    times, states, speeds, flap_log, w_log = logs
+    pending = list(kick_ticks)
+    batched = getattr(speed, "constant", False) and getattr(flaps, "constant", False)
+    k = 0
+    while k < n_ticks and sim.valid:
+        while pending and pending[0][0] <= k:
+            sim.kick(pending.pop(0)[1])
+        U = float(speed((k + 0.5) * dt))
+        if not w_log:
+            w_log.append(float(gust.series(0, U)[0]))
+        if batched and k % every == 0 and sim.actuator.settled_on(np.asarray(flaps(0.0), float)):
+            stop = min(n_ticks, pending[0][0] if pending else n_ticks, k + chunk_ticks)
+            n = (stop - k) // every * every
+            if n > 0:
+                w = gust.series(n, U)
+                block = sim.record_gust(w, every, U)
+                for j, row in enumerate(block):
+                    times.append((k + (j + 1) * every) * dt), states.append(row), speeds.append(U)
+                    flap_log.append(sim.actuator.beta.copy()), w_log.append(float(w[(j + 1) * every]))
+                k += n
+                continue
+        if not sim.step(U, flaps((k + 0.5) * dt), gust.pair(U)):
+            break
+        k += 1
+        if k % every == 0:
+            times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(U)
+            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps)
+    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
 
 
 def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> TimeHistory:

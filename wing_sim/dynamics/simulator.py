@@ -95,6 +95,9 @@ class Simulator:
         self.stability_margin = float(stability_margin)
         self.kernel = FastRHS(model)  # the compiled right-hand side and RK4 of every run
         self._inputs: dict[int, np.ndarray] = {}
+        self._fractions: dict[int, np.ndarray] = {}  # RK4 input points of a tick, as fractions of dt_s
+        self._gust_index = model.gust_input
+        self.gust_mps = 0.0  # the vertical gust velocity at the end of the last tick, m/s
         self.actuator = FlapActuator(model.model.flaps)
         basis = model.structure.basis
         self._P, self._n = basis.n_bending, basis.n_modes
@@ -186,6 +189,8 @@ class Simulator:
         self.airspeed_mps = 0.0
         self.actuator.reset()
         self._command[:] = 0.0
+        self._u[:] = 0.0
+        self.gust_mps = 0.0
         self.valid, self.reason = True, ""
 
     def kick(self, tip_velocity_mps: float = 0.5, x: np.ndarray | None = None) -> None:
@@ -231,13 +236,32 @@ class Simulator:
             raise ValueError(f"flap_command_rad: must be finite, got {cmd.tolist()}")
         self._command[:] = cmd
 
-    def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
-        """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators).
+    def _gust_profile(self, gust_mps, substeps: int) -> np.ndarray:
+        """w_g (m/s) at the 3 * substeps RK4 input points of a tick: gust_mps is one value held over the
+        tick or (value at its start, value at its end), linearly interpolated."""
+        try:
+            w = np.asarray(gust_mps, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ValueError(f"gust_mps: expected a number or (start, end) in m/s, got {gust_mps!r}") from None
+        if w.size not in (1, 2) or not np.isfinite(w).all():
+            raise ValueError(f"gust_mps: expected one finite value or (start, end) in m/s, got {gust_mps!r}")
+        fractions = self._fractions.get(substeps)
+        if fractions is None:
+            j = np.arange(substeps)
+            fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
+        w0, w1 = float(w[0]), float(w[-1])
+        return w0 + (w1 - w0) * fractions
+
+    def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None, gust_mps=0.0) -> bool:
+        """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators)
+        and the vertical gust velocity gust_mps (m/s, up; one value held over the tick, or the values at
+        the tick's start and end, linearly interpolated: `wing_sim.aero.gust`).
 
         Returns the validity after the step. Bad input (non-finite or negative airspeed, wrong-length
-        or non-finite flap array) raises ValueError before anything changes. No-op while invalid.
+        or non-finite flap array, non-finite gust) raises ValueError before anything changes. No-op while invalid.
         """
         self._check_command(airspeed_mps, flap_command_rad)
+        gust = self._gust_profile(gust_mps, self.stability.substeps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
@@ -259,12 +283,18 @@ class Simulator:
                 inputs[3 * j + 2] = self.inputs()
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
+        if gust.size != 3 * k:  # the sub-step count was re-sized for this airspeed
+            gust = self._gust_profile(gust_mps, k)
+        inputs[:, self._gust_index] = gust
+        self.gust_mps = float(gust[-1])
         self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
         return self._check_validity()
 
-    def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None) -> bool:
-        """n_ticks steps at a constant airspeed and flap command, in one compiled call where possible.
+    def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None,
+                gust_mps: float = 0.0) -> bool:
+        """n_ticks steps at a constant airspeed, flap command and gust velocity (m/s), in one compiled call
+        where possible.
 
         Identical arithmetic to n_ticks calls of `step` while the servos rest on their command (the
         inputs are then constant); otherwise it is those calls. Validity is checked at the end of the
@@ -273,32 +303,67 @@ class Simulator:
         self._check_command(airspeed_mps, flap_command_rad)
         if self.n_flaps and not self.actuator.settled_on(self._command):
             for _ in range(n_ticks):
-                if not self.step(airspeed_mps, flap_command_rad):
+                if not self.step(airspeed_mps, flap_command_rad, gust_mps):
                     return False
             return True
+        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
         if not self.valid or n_ticks < 1:
             return self.valid
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
+        self.gust_mps = float(self._u[self._gust_index])
         self.kernel.step(self.x, U, self.inputs(), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
         self.ticks += n_ticks
         return self._check_validity()
 
-    def record(self, n_samples: int, every: int, airspeed_mps: float) -> np.ndarray:
-        """n_samples x every ticks at constant airspeed with the servos at rest, one compiled call.
+    def record(self, n_samples: int, every: int, airspeed_mps: float, gust_mps: float = 0.0) -> np.ndarray:
+        """n_samples x every ticks at constant airspeed and gust velocity (m/s) with the servos at rest,
+        one compiled call.
 
         Returns the states after every `every` ticks (n_samples, n_states), cut at the first sample
         outside the validity range (where the simulator is then held, like `step`).
         """
         U = float(airspeed_mps)
+        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
+        self.gust_mps = float(self._u[self._gust_index])
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
         self.kernel.record(self.x, U, self.inputs(), every * self.dt_s, every * k, out)
+        return self._keep_valid(out, every)
+
+    def record_gust(self, gust_ticks_mps: np.ndarray, every: int, airspeed_mps: float) -> np.ndarray:
+        """len(gust_ticks_mps) - 1 ticks at constant airspeed with the servos at rest, w_g given at the tick
+        times (m/s; linearly interpolated within each tick, as `step` with (start, end)), one compiled call.
+
+        The same arithmetic as those `step` calls. Returns the states after every `every` ticks,
+        cut at the first sample outside the validity range (then held, like `step`).
+        """
+        U = float(airspeed_mps)
+        gust = np.ascontiguousarray(gust_ticks_mps, dtype=float)
+        if gust.ndim != 1 or gust.size < 2 or not np.isfinite(gust).all():
+            raise ValueError("gust_ticks_mps: expected at least two finite values (m/s), one per tick time")
+        if not self.valid:
+            return np.empty((0, self.n_states))
+        if U > self._stability_speed:
+            self._size_substeps(max(U, 1.25 * self._stability_speed))
+        self.airspeed_mps = U
+        k = self.stability.substeps
+        n_samples = (gust.size - 1) // every
+        out = np.empty((n_samples, self.n_states))
+        self._gust_profile(0.0, k)
+        self.kernel.record_gust(self.x, U, self.inputs(), self._gust_index, gust[:n_samples * every + 1],
+                               self._fractions[k], self.dt_s, k, every, out)
+        self.gust_mps = float(gust[n_samples * every])
+        return self._keep_valid(out, every)
+
+    def _keep_valid(self, out: np.ndarray, every: int) -> np.ndarray:
+        """Recorded rows up to the first invalid one (the state then set to it), ticks counted."""
+        n_samples = out.shape[0]
         bad = self._invalid_rows(out)
         if bad < n_samples:
             out = out[:bad + 1]
@@ -355,6 +420,10 @@ class Simulator:
         P, n = self._P, self._n
         return (float(self._tip_phi @ x[:P]), float(self._tip_theta @ x[P:n]),
                 float(self._tip_phi @ x[n:n + P]), float(self._tip_theta @ x[n + P:2 * n]))
+
+    def root_bending_moments(self, states: np.ndarray) -> np.ndarray:
+        """Root bending moment EI v''(0) (N m) of each row of states (rows of n_states), as `root_loads`."""
+        return np.asarray(states)[:, :self._P] @ self._root_moment
 
     def root_loads(self, x: np.ndarray | None = None) -> tuple[float, float, float]:
         """(shear N, bending moment N m, torsion N m) at the root, module docstring's convention."""
