@@ -183,13 +183,15 @@ def analyze(t, y, window_fraction: float = 0.25, min_window_s: float = 10.0, set
         peak_spread=spread, peak_times_s=peak_t, peaks=peaks, spectrum=spec)
 
 
-def lco_summary(time_s, tip_deflection_m, tip_twist_rad, valid: bool = True, window_fraction: float = 0.25) -> dict:
+def lco_summary(time_s, tip_deflection_m, tip_twist_rad, valid: bool = True, window_fraction: float = 0.25,
+                root_bending_moment_nm=None) -> dict:
     """The LCO block of `wing-sim simulate --json` (and of `wing-sim bag analyze`) from tip time series.
 
     time_s (s), tip_deflection_m (m), tip_twist_rad (rad): samples of one run; valid: the run stayed
     in the model's validity range (an invalid run reports no LCO). Returns lco (amplitudes m / deg,
     frequency Hz, periodicity; None when there is none), decayed, settled, growth ratios, the
-    analysed window (s), RMS and amplitudes of the settled final window.
+    analysed window (s), RMS and amplitudes of the settled final window (with the RMS of the root
+    bending moment, N m, when its series is given).
     """
     time_s = np.asarray(time_s, dtype=float)
     if time_s.size < 16:
@@ -208,6 +210,8 @@ def lco_summary(time_s, tip_deflection_m, tip_twist_rad, valid: bool = True, win
     return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
             "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
             "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
+                    **({} if root_bending_moment_nm is None else {"root_bending_moment_nm": analyze(
+                        time_s, root_bending_moment_nm, window_fraction=window_fraction).rms})},
             "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
             "frequency_hz": twist.frequency_hz}

@@ -9,9 +9,11 @@ schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
+from wing_sim.analysis.gust_response import response_peaks
 from wing_sim.analysis.lco import lco_summary
 from wing_sim.cli.common import (
     add_marching_arguments,
@@ -76,6 +78,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--gust", action="append", default=[], metavar="1cos:amplitude=M/S,gradient=M,start=S",
+                        help="a 1-cos vertical gust (CS-25.341 shape; amplitude U_ds m/s, gradient H m, start s); "
+                             "repeatable")
+    parser.add_argument("--turbulence", metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
+                        help="continuous vertical turbulence (rms m/s, length scale m, noise seed)")
 
 
 def plot_history(history, path: str, title: str, window_fraction: float = 0.25) -> None:
@@ -132,19 +139,28 @@ def run(args) -> int:
         warn_if_heavy(args, tick_s * args.duration / args.dt, f"{args.duration:g} s of simulated time")
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    gusts = tuple(parse_gust(text) for text in args.gust)
+    turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
+    if (gusts or turbulence) and args.integrator != "fixed":
+        raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
                        integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
-                       atol=1e-12, limits=limits, min_substeps=args.substeps)
+                       atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
     if args.output:
         history.save(args.output)
-    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window)
+    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,
+                          history.root_bending_moment_nm)
     info = history.info
     result = {**summary, "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
               "speed_mps": float(history.airspeed_mps[-1]), "modes": list(args.modes), "aero_model": model.aero.name,
               "integrator": args.integrator, "dt_s": args.dt, "substeps": info["substeps"],
               "h_lambda_max": info["h_lambda_max"], "nonlinear_stiffness": info["nonlinear_stiffness"],
               "nonlinear_inertia": info["nonlinear_inertia"], "kick_tip_velocity_mps": args.kick,
-              "wall_time_s": info["wall_time_s"]}
+              "wall_time_s": info["wall_time_s"], "peaks": response_peaks(history),
+              "gusts": [asdict(g) for g in gusts], "turbulence": asdict(turbulence) if turbulence else None}
     if args.plot:
         label = f"{model.model.name} {model.aero.name} P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s"
         plot_history(history, args.plot, label, args.window)
@@ -156,6 +172,9 @@ def run(args) -> int:
           f"{result['final_time_s']:.3f} s simulated in {info['wall_time_s']:.1f} s")
     if not history.valid:
         print(f"  stopped: {history.reason}")
+    if gusts or turbulence:
+        pk = result["peaks"]
+        print("  peaks: " + ", ".join(f"{name} {pk[name]['min']:.4g}..{pk[name]['max']:.4g}" for name in pk if pk[name]))
     if summary["window_s"] is not None:
         w = summary["window_s"]
         print(f"  settled window {w[0]:.2f}-{w[1]:.2f} s: growth ratio (twist) {summary['growth_ratio']['tip_twist']:.4f}")

@@ -459,3 +459,12 @@ class Simulator:
         s, phi, theta = cached
         P, n = self._P, self._n
         return s.copy(), phi @ self.x[:P], theta @ self.x[P:n]
+
+
+def __getattr__(name: str):
+    """`simulate` and `TimeHistory` moved to wing_sim.dynamics.runs; the old import path still works."""
+    if name in ("simulate", "TimeHistory"):
+        from wing_sim.dynamics import runs
+
+        return getattr(runs, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -39,8 +39,24 @@ def _set_parent_death_signal() -> None:  # runs in the child before exec (Linux)
         pass
 
 
+def _port_in_use(port: int) -> bool:
+    """Whether a TCP port on 127.0.0.1 cannot be bound (another process listens on it)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)   # TIME_WAIT leftovers are not "in use"
+        try:
+            probe.bind(("127.0.0.1", int(port)))
+        except OSError:
+            return True
+    return False
+
+
 def start_server(web_port: int, grpc_port: int, memory_limit: str) -> subprocess.Popen:
-    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its gRPC port accepts connections."""
+    """A `rerun --serve-web` child bound to 127.0.0.1; returns once its ports accept connections.
+    RuntimeError (one line) when a port is already taken or the child exits."""
+    for port, what in ((web_port, "web viewer"), (grpc_port, "gRPC")):
+        if _port_in_use(port):
+            raise RuntimeError(f"rerun: serve: the {what} port {port} on 127.0.0.1 is in use by another "
+                               "process; choose free ports with serve:WEB_PORT:GRPC_PORT")
     cmd = [rerun_executable(), "--serve-web", "--bind", "127.0.0.1", "--port", str(grpc_port),
            "--web-viewer-port", str(web_port), "--server-memory-limit", memory_limit]
     proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
@@ -49,14 +65,17 @@ def start_server(web_port: int, grpc_port: int, memory_limit: str) -> subprocess
     while time.monotonic() < deadline:
         if proc.poll() is not None:
             err = proc.stderr.read().decode(errors="replace").strip().splitlines()[-3:]
-            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)}")
+            raise RuntimeError(f"rerun: the viewer server exited ({proc.returncode}): {' | '.join(err)[-300:]}")
         for port in (grpc_port, web_port):
             try:
                 socket.create_connection(("127.0.0.1", port), timeout=0.2).close()
             except OSError:
                 break
         else:
-            return proc
+            time.sleep(0.1)          # listening: make sure it is the child that listens, not someone else
+            if proc.poll() is None:
+                return proc
+            continue
         time.sleep(0.05)
     proc.kill()
     raise RuntimeError(f"rerun: the viewer server did not listen on 127.0.0.1:{grpc_port}/{web_port} within 15 s")

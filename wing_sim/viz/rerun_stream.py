@@ -28,7 +28,6 @@ import math
 import subprocess
 import threading
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from urllib.parse import quote
 
 import numpy as np
@@ -57,11 +56,11 @@ from wing_sim.viz.paths import (  # the entity paths, also importable from here 
 )
 from wing_sim.viz.paths import __all__ as PATHS
 from wing_sim.viz.process import finish_rrd, rerun_executable, start_server
-from wing_sim.viz.sink import Sink, parse_sink
+from wing_sim.viz.sink import Sink, check_save_path, parse_sink
 
 __all__ = [
     "Sink", "parse_sink", "WingGeometry", "elastic_axis_points", "planform_mesh", "WingStream",
-    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", *PATHS,
+    "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", "check_save_path", *PATHS,
 ]
 
 LIVE_SCALAR_RATE_HZ = 100.0   # open_sink's defaults for viewers (connect, spawn, serve): scalar rows
@@ -218,7 +217,7 @@ class WingStream:
         batcher = rr.ChunkBatcherConfig(flush_tick=SAVE_FLUSH_S) if kind == "save" else None
         rec = rr.RecordingStream(application_id, recording_id=recording_id, batcher_config=batcher)
         if kind == "save":
-            Path(self.sink.path).parent.mkdir(parents=True, exist_ok=True)
+            check_save_path(self.sink.path)
             rec.save(self.sink.path, default_blueprint=blueprint, write_footer=False)
         elif kind == "connect":
             rec.connect_grpc(self.sink.url, default_blueprint=blueprint)

@@ -7,10 +7,11 @@ default rerun+http://127.0.0.1:9876/proxy), `spawn` (start a native viewer), `se
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Sink", "parse_sink", "SINK_KINDS", "DEFAULT_CONNECT_URL", "DEFAULT_WEB_PORT", "DEFAULT_GRPC_PORT"]
+__all__ = ["Sink", "parse_sink", "check_save_path", "SINK_KINDS", "DEFAULT_CONNECT_URL", "DEFAULT_WEB_PORT", "DEFAULT_GRPC_PORT"]
 
 DEFAULT_CONNECT_URL = "rerun+http://127.0.0.1:9876/proxy"
 DEFAULT_WEB_PORT = 9090
@@ -94,3 +95,17 @@ def parse_sink(spec: str | Sink | None) -> Sink:
         return Sink("serve", web_port=web, grpc_port=grpc)
     raise ValueError(f"rerun: unknown sink {text!r}; expected one of off, save:PATH, connect[:URL], spawn, "
                      "serve[:WEB_PORT[:GRPC_PORT]]")
+
+
+def check_save_path(path) -> Path:
+    """The .rrd path of a `save` sink, refused (ValueError, one line) when its directory does not
+    exist or is not writable, or the path is a directory: a recording never creates a directory tree."""
+    target = Path(path)
+    parent = target.parent if str(target.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"rerun: save directory {str(parent)!r} does not exist (it is not created; make it first)")
+    if target.is_dir():
+        raise ValueError(f"rerun: save path {str(target)!r} is a directory; give a file name such as run.rrd")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"rerun: save directory {str(parent)!r} is not writable")
+    return target
