@@ -38,8 +38,9 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
-from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
+from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
@@ -127,6 +128,9 @@ class WingSimNode(Node):
         self.timing = TimingLog() if record_timing else None
         self._step_stats = RingStats()
         self._lag_stats = RingStats()
+        self._collector = RealtimeCollector()
+        self._dds_priority = 0                        # SCHED_FIFO priority given to the DDS threads (0: none)
+        self.gc_pauses = GcPauses()                   # collections during run(), per diagnostics window
         self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
         self._paused = bool(values["start_paused"])
         self._error: str | None = None
@@ -217,6 +221,7 @@ class WingSimNode(Node):
                     self._rerun_segment += 1
                     self._rerun = self._open_rerun(new)
                 self._reset_inputs()
+                self._collector.refreeze()       # the old model's reference cycles are freed
                 self._model_changed()
                 self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
         if reason is not None:
@@ -360,8 +365,17 @@ class WingSimNode(Node):
             response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
             return response
         self._kick_pending = float(self._values["kick_tip_velocity"])
-        response.success, response.message = True, f"tip-velocity kick of {self._kick_pending} m/s at the next tick"
+        response.success = True
+        response.message = f"tip-velocity kick of {self._kick_pending} m/s at the next tick; {self._airspeed_status()}"
         return response
+
+    def _airspeed_status(self) -> str:
+        """The airspeed now, and whether (and how long) it is still slewing toward the command."""
+        now, target, rate = self._airspeed, self._airspeed_target, self._values["airspeed_slew_rate"]
+        if abs(target - now) < 1e-9 or rate <= 0:
+            return f"airspeed {now:.2f} m/s"
+        return (f"airspeed {now:.2f} m/s, still slewing to {target:.2f} m/s at {rate:g} m/s^2 "
+                f"({abs(target - now) / rate:.1f} s of simulated time to go)")
 
     # ------------------------------------------------------------------ stepping
     def tick(self) -> bool:
@@ -452,6 +466,7 @@ class WingSimNode(Node):
             "started_unix_s": round(self._started_unix_s, 6),
         }
         values.update(self.counters.as_values())
+        values.update(self.gc_pauses.as_values())
         values = {k: _finite_or_none(v) for k, v in values.items()}
         pacing = self._pacing_verdict(achieved, now - wall0)
         if self._error is not None:
@@ -467,6 +482,7 @@ class WingSimNode(Node):
             level, message = cv.OK, "paused" if self._paused else "running"
         self._step_stats.clear()
         self._lag_stats.clear()
+        self.gc_pauses.clear()
         return level, message, values
 
     def _pacing_verdict(self, achieved: float, window_s: float):
@@ -573,6 +589,12 @@ class WingSimNode(Node):
             self._priority_set = True
             if failure:
                 self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+            else:
+                self._dds_priority = max(1, priority - 1)
+        self._raise_dds_threads()
+        self._sim.warm_up()              # numba's code loaded now, not at the first tick
+        self._collector.enter()          # start-up heap frozen, no automatic collection in the loop
+        self.gc_pauses.install()
         self._pacer.anchor(time.monotonic(), self._ticks)
         self._restart_diag_window()
         next_diag = time.monotonic()
@@ -583,10 +605,8 @@ class WingSimNode(Node):
                 if self.duplicate and now < watch_until:
                     self.refused = self.duplicate
                     break
-                running = not self._paused and self._error is None
-                wake = min(next_diag, now + POLL_WHILE_IDLE_S) if not running else \
-                    min(next_diag, self._pacer.next_deadline_s(self._ticks))
-                executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                wake = self._next_wake_s(now, next_diag)
+                executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
@@ -605,7 +625,10 @@ class WingSimNode(Node):
                             self.timing.batch.append(n)
                 if now >= next_diag:
                     self.publish_diagnostics()
+                    self._raise_dds_threads()      # threads DDS started since (new participants)
                     next_diag = now + 1.0 / self._values["diagnostics_rate_hz"]
+                now = time.monotonic()
+                self._collector.idle(now, self._next_wake_s(now, next_diag))
                 if until is not None and until(self):
                     break
         except (ExternalShutdownException, KeyboardInterrupt):
@@ -615,13 +638,37 @@ class WingSimNode(Node):
                 raise
             # a signal shut the context down mid-tick (rclpy's handler): the publish failed; just stop
         finally:
+            self.gc_pauses.remove()
+            self._collector.exit()
             executor.remove_node(self)
             executor.shutdown(timeout_sec=0.1)
+
+    def _raise_dds_threads(self) -> None:
+        """Under realtime_priority P the DDS threads of this process run SCHED_FIFO at P - 1: above
+        every ordinary process, so that one holding a writer mutex the stepping thread waits for is
+        not preempted (priority inversion), and below the stepping thread."""
+        if self._dds_priority:
+            changed = set_thread_priority(self._dds_priority)
+            if changed:
+                self.get_logger().info(f"{changed} DDS thread(s) put under SCHED_FIFO {self._dds_priority}")
+
+    def _next_wake_s(self, now: float, next_diag: float) -> float:
+        """Wall time (monotonic s) of the loop's next duty: the next tick when stepping in real time
+        (free running: infinity, no wait), else the next command poll; never past the next status."""
+        if self._paused or self._error is not None:
+            return min(next_diag, now + POLL_WHILE_IDLE_S)
+        if self._pacer.free_running:
+            return float("inf")
+        return min(next_diag, self._pacer.next_deadline_s(self._ticks))
 
 
 def run_node(args=None) -> int:
     """Run the node until SIGINT/SIGTERM; returns the exit code (2: refused parameters or wing)."""
-    rclpy.init(args=sys.argv if args is None else args)
+    try:
+        rclpy.init(args=sys.argv if args is None else args)
+    except Exception as exc:  # rcl refused the ROS arguments (e.g. a parameter file it cannot parse)
+        print(f"wing_sim_node: error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
     node = None
     try:
         node = WingSimNode()
@@ -643,17 +690,66 @@ def run_node(args=None) -> int:
         rclpy.try_shutdown()
 
 
+def _usage() -> str:
+    """`wing_sim_node --help`: the command line and every parameter with its default and description."""
+    from wing_sim.presets import params_file
+
+    lines = ["usage: wing_sim_node [-h] [--version] [--ros-args [--params-file FILE] [-p NAME:=VALUE ...]]", "",
+             "The wing_sim ROS 2 node: the aeroelastic model stepped at rate_hz, in real time or as fast as",
+             "possible (docs/ros_interface.md). Runs until SIGINT/SIGTERM. ROS_DOMAIN_ID chooses the domain.", "",
+             "options:", "  -h, --help     show this message and exit", "  --version      show the version and exit",
+             "  --ros-args     ROS arguments, e.g. --params-file FILE, -p rate_hz:=500, -r __ns:=/wing1", "",
+             f"default parameter file: {params_file()}", "", "parameters (-p NAME:=VALUE):"]
+    for name, (default, text, kind, _) in PARAMETER_TABLE.items():
+        change = {"rebuild": "runtime change rebuilds the model", "startup": "start-up only", "live": "live"}[kind]
+        lines.append(f"  {name:<22} {default!r:<12} {text} ({change})")
+    return "\n".join(lines)
+
+
+def _command_line(argv: list[str]) -> int | None:
+    """Handle what comes before --ros-args: --help, --version (exit 0), anything else (exit 2), and a
+    --params-file that cannot be read (one line, exit 2, before rcl parses it). None: start the node."""
+    from wing_sim import package_version
+
+    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    own = argv[1:ros_start]
+    if any(a in ("-h", "--help") for a in own):
+        print(_usage())
+        return 0
+    if "--version" in own:
+        print(f"wing_sim_node {package_version()}")
+        return 0
+    if own:
+        print(f"wing_sim_node: error: unrecognized arguments: {' '.join(own)} (ROS arguments go after --ros-args; "
+              "see --help)", file=sys.stderr)
+        return 2
+    ros = argv[ros_start:]
+    for i, arg in enumerate(ros):
+        if arg == "--params-file":
+            path = ros[i + 1] if i + 1 < len(ros) else None
+            if path is None or not os.path.isfile(path) or not os.access(path, os.R_OK):
+                print(f"wing_sim_node: error: --params-file {path or '(missing file name)'}: "
+                      f"{'no such file' if path and not os.path.exists(path) else 'not a readable file'}",
+                      file=sys.stderr)
+                return 2
+    return None
+
+
 def main(args=None) -> int:
     """Entry point of `wing_sim_node` (ROS arguments: --ros-args --params-file config/wing_sim.yaml).
 
     After the node, its publishers and the ROS context are shut down, the process ends with
     os._exit: the interpreter's own teardown of the numerical and DDS libraries takes 0.3-1 s on
     this machine and would break the 1 s stop budget; nothing of ours is left to flush by then."""
-    code = run_node(args)
+    argv = list(sys.argv if args is None else args)
+    code = _command_line(argv)
+    if code is not None:
+        return code
+    code = run_node(argv)
     sys.stdout.flush()
     sys.stderr.flush()
     os._exit(code)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

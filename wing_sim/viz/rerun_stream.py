@@ -25,6 +25,7 @@ from __future__ import annotations
 import collections
 import logging
 import math
+import os
 import subprocess
 import threading
 from collections.abc import Mapping, Sequence
@@ -62,6 +63,23 @@ __all__ = [
     "Sink", "parse_sink", "WingGeometry", "elastic_axis_points", "planform_mesh", "WingStream",
     "open_sink", "save_flutter_sweep", "rerun_executable", "finish_rrd", "check_save_path", *PATHS,
 ]
+
+# A `save:` sink is written with write_footer=False and gets its footer on close (finish_rrd), so the
+# rerun SDK's warning that the stream "will not contain a manifest" does not apply to our files.
+# Its Rust logger reads RUST_LOG once, when rerun is first imported (always after this module's
+# import in wing_sim): only that one target is lowered to errors; every other warning still shows.
+_FOOTER_WARNING_TARGET = "re_log_encoding::rrd::file_sink"
+
+
+def _quiet_footer_warning(env=os.environ) -> None:
+    """Add `re_log_encoding::rrd::file_sink=error` to RUST_LOG (default level warn) unless the user
+    set that target already."""
+    current = env.get("RUST_LOG", "")
+    if _FOOTER_WARNING_TARGET not in current:
+        env["RUST_LOG"] = ",".join(filter(None, [current or "warn", f"{_FOOTER_WARNING_TARGET}=error"]))
+
+
+_quiet_footer_warning()
 
 LIVE_SCALAR_RATE_HZ = 100.0   # open_sink's defaults for viewers (connect, spawn, serve): scalar rows
 LIVE_SCALAR_FLUSH_S = 0.5     # per simulated second, and simulated seconds per sent batch
