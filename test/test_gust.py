@@ -20,7 +20,8 @@ from wing_sim.disturbances.discrete import (
 from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.disturbances.turbulence import TurbulenceSpec
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.simulator import Simulator, simulate
+from wing_sim.dynamics.runs import simulate
+from wing_sim.dynamics.simulator import Simulator
 from wing_sim.wing import load_wing
 
 U = 25.0

@@ -19,7 +19,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["AeroSystem", "AeroModel", "zero_system", "check_count", "join"]
+__all__ = ["AeroSystem", "AeroModel", "airspeed_polynomial", "zero_system", "check_count", "join"]
 
 
 @dataclass(frozen=True)
@@ -39,9 +39,6 @@ class AeroSystem:
 
     def __add__(self, other: AeroSystem) -> AeroSystem:
         return AeroSystem(*(getattr(self, f.name) + getattr(other, f.name) for f in fields(self)))
-
-    def scaled(self, factor: float) -> AeroSystem:
-        return AeroSystem(*(getattr(self, f.name) * factor for f in fields(self)))
 
     @property
     def n_states(self) -> int:
@@ -84,8 +81,22 @@ class AeroModel:
 
     def at(self, airspeed_mps: float) -> AeroSystem:
         """The operator at airspeed U (m/s)."""
-        c0, c1, c2 = self.coefficients
-        return c0 + c1.scaled(airspeed_mps) + c2.scaled(airspeed_mps**2)
+        return AeroSystem(*(airspeed_polynomial([getattr(c, f.name) for c in self.coefficients], airspeed_mps)
+                            for f in fields(AeroSystem)))
+
+
+def airspeed_polynomial(coefficients, airspeed_mps: float, out: np.ndarray | None = None) -> np.ndarray:
+    """c0 + U c1 + U^2 c2 for the U-power coefficients (c0, c1, c2) of one operand (arrays of one shape).
+
+    The one evaluation of the airspeed polynomial: `AeroModel.at` uses it per matrix, the compiled
+    kernel (`wing_sim.dynamics.kernel`) on its packed operands. out: written in place if given.
+    """
+    c0, c1, c2 = coefficients
+    U = float(airspeed_mps)
+    out = np.multiply(c1, U, out=out)
+    out += c0
+    out += c2 * (U * U)
+    return out
 
 
 def check_count(name: str, value, low: int, high: int | None = None) -> int:

@@ -55,7 +55,8 @@ _UNSETTLED = {"rms_tip_deflection_m": math.nan, "rms_tip_twist_deg": math.nan, "
 def simulate_run(spec: dict) -> dict:
     """One airspeed: simulate from rest + kick, analyse the settled window (SI units, angles in deg)."""
     from wing_sim.analysis.lco import analyze
-    from wing_sim.dynamics.simulator import ValidityLimits, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import ValidityLimits
 
     limits = ValidityLimits(math.radians(spec["max_twist_deg"]), spec["max_deflection_fraction"])
     history = simulate(model_of(spec), spec["duration_s"], spec["airspeed_mps"], None,
