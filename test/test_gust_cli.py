@@ -10,7 +10,7 @@ from wing_sim.cli.main import main
 from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.turbulence import TurbulenceSpec
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.simulator import simulate
+from wing_sim.dynamics.runs import simulate
 from wing_sim.wing import load_wing
 
 

@@ -351,24 +351,27 @@ if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
 
 
 def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
-    """The recorder falls behind on purpose at real time: SIGSTOP for 6 s while 10 000 ticks go out at
-    1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
+    """The recorder falls behind on purpose at real time: SIGSTOPped three times for 5 s while 20 000
+    ticks go out at 1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
     state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
-    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000. Per topic, the
+    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000 in one 6 s stop
+    (and nothing in another run under load average 15). Per topic, the
     losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
     the publisher counted as published minus what the bag holds."""
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
     from wing_sim.bags.tools import bag_custom_data
 
-    n = 10_000
+    n = 20_000
     bag = tmp_path / "run"
     recorder = _start_recorder(spawn_python, bag)
     publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
     time.sleep(1.5)
-    recorder.send_signal(signal.SIGSTOP)
-    time.sleep(6.0)
-    recorder.send_signal(signal.SIGCONT)
-    sent = _wait_file(tmp_path / "times.json", publisher, 90.0)
+    for _ in range(3):      # three stops: on a loaded machine one can pass without a loss
+        recorder.send_signal(signal.SIGSTOP)
+        time.sleep(5.0)
+        recorder.send_signal(signal.SIGCONT)
+        time.sleep(1.0)
+    sent = _wait_file(tmp_path / "times.json", publisher, 120.0)
     time.sleep(1.0)
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()

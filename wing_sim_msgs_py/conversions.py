@@ -5,7 +5,7 @@ new rclpy message, built by the layout of `wing_sim_msgs_py.layouts` (the one de
 with the rosbags path of wing_sim.bags.writer); every `*_from_msg` reader returns plain data (a
 frozen dataclass of floats/arrays) and reads rclpy and rosbags messages alike.
 JointState messages fill position, velocity AND effort (effort zeros where unused): rclpy's
-serializer pads an empty last array in a way rosbags' CDR reader rejects (PLATFORM-NOTES).
+serializer pads an empty last array in a way rosbags' CDR reader rejects.
 
 Frame `wing_root` (topics.FRAME_ROOT): x forward, y root -> tip along the undeformed elastic axis,
 z up. Bending v (m, up) is +z; a nose-up twist phi (rad) is a rotation of -phi about +y; a tip-up

@@ -17,7 +17,7 @@ __all__ = ["warm", "WarmNumba", "dask_setup"]
 def warm() -> float:
     """Compile (or load from the cache) the time-marching kernel; returns the seconds it took."""
     from wing_sim.dynamics.aeroelastic import build_model
-    from wing_sim.dynamics.simulator import simulate
+    from wing_sim.dynamics.runs import simulate
     from wing_sim.wing import load_wing
 
     start = time.perf_counter()
