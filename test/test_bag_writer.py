@@ -81,12 +81,16 @@ while not (pause.service_is_ready() and kick.service_is_ready()
     rclpy.spin_once(n, timeout_sec=0.05)
     assert time.monotonic() < end, 'node/recorder not up'
 time.sleep(0.5)
-rclpy.spin_until_future_complete(n, kick.call_async(Trigger.Request()), timeout_sec=10)
-rclpy.spin_until_future_complete(n, pause.call_async(SetBool.Request(data=False)), timeout_sec=10)
+def call(client, request):      # wait for each answer: the kick must be taken before the resume
+    future = client.call_async(request)
+    rclpy.spin_until_future_complete(n, future, timeout_sec=60)
+    assert future.done() and future.result().success, future.result()
+call(kick, Trigger.Request())
+call(pause, SetBool.Request(data=False))
 end = time.monotonic() + 120
 while latest[0] < float(sys.argv[1]) and time.monotonic() < end:   # simulated seconds
     rclpy.spin_once(n, timeout_sec=0.05)
-rclpy.spin_until_future_complete(n, pause.call_async(SetBool.Request(data=True)), timeout_sec=10)
+call(pause, SetBool.Request(data=True))
 print('paused', flush=True)
 """
 
