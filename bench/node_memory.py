@@ -155,7 +155,8 @@ class Probe:
 def diagnostics_sample(d: dict) -> dict:
     """The node's diagnostics values this benchmark keeps (floats; None when absent)."""
     keys = ("ticks", "sim_time_s", "real_time_factor", "lag_ms_p99", "lag_ms_max", "step_time_us_p99",
-            "schedule_resyncs", "overruns", "airspeed_mps")
+            "schedule_resyncs", "overruns", "airspeed_mps",
+            *(f"gc_{what}_gen{g}" for what in ("collections", "pause_ms_max") for g in range(3)))
     out = {}
     for k in keys:
         try:
