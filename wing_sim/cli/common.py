@@ -7,6 +7,8 @@ import sys
 
 import numpy as np
 
+from wing_sim.dynamics.aeroelastic import AERO_MODELS
+
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
            "print_json", "parse_range", "check_writable", "progress", "check_model_options", "warn_if_heavy",
            "many_modes", "seconds_per_tick", "MAX_MODES", "add_study_arguments", "model_spec_from_args", "vary_axes",
@@ -22,7 +24,7 @@ def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> N
     parser.add_argument("--damping", type=float, default=None,
                         help="modal structural damping ratio in [0, 1) of every mode (default: the wing file's)")
     if aero:
-        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"),
+        parser.add_argument("--aero", default="wagner", choices=tuple(AERO_MODELS),
                             help="unsteady aerodynamics: wagner (Jones' 2-state Wagner strips, default), peters2d "
                                  "(Peters finite-state inflow per spanwise element: --states, --elements), peters3d "
                                  "(Peters-He 3D inflow: --harmonics, --radial)")

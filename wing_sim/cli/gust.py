@@ -47,7 +47,8 @@ def _omegas(text: str) -> np.ndarray:
 
 def _time_domain(args, spec) -> dict:
     from wing_sim.analysis.gust_response import GUST_OUTPUTS
-    from wing_sim.dynamics.simulator import ValidityLimits, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import ValidityLimits
 
     model = model_from_args(args, nonlinear_stiffness=args.nonlinear, nonlinear_inertia=args.nonlinear)
     limits = ValidityLimits() if args.nonlinear else ValidityLimits(math.inf, math.inf)
