@@ -6,7 +6,7 @@ What runs (a small ROS graph of three processes plus this driver):
   started paused, publishing /clock (publish_clock), writing a rerun recording
   (out/demo/wing_sim.rrd) when rerun_stream is available;
 - `wing_sim_recorder --use-sim-time` writing the rosbag2 bag out/demo/bag (MCAP): its message times
-  are the simulated time of /clock, like the message headers;
+  are simulated time (the latest /clock at reception), as the message headers are;
 - this driver node (use_sim_time true): once the recorder is subscribed it resumes the node, then
   follows the simulated time (stamps of ~/tip_state) and publishes the airspeed schedule on
   ~/airspeed and calls ~/kick at the kick times.
