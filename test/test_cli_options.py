@@ -62,3 +62,21 @@ def test_the_bifurcation_plot_keeps_invalid_runs_apart_and_decayed_runs_have_no_
     assert [_frequency(r) for r in runs] == ["-", "3.5000", "3.5000"]
     plot_sweep(runs, str(tmp_path / "b.png"), "t")
     assert (tmp_path / "b.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("speed", [35.0, lambda t: 30.0 + t])
+def test_progress_reports_do_not_change_the_run(speed):
+    """simulate(on_progress=...) splits the compiled stretches at about 1 s of simulated time: the
+    history is the same to the last bit, and the reports climb to the end."""
+    import numpy as np
+
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.wing import load_wing
+
+    model = build_model(load_wing("hale"), 2, 2)
+    plain = simulate(model, 4.0, speed)
+    seen = []
+    reported = simulate(model, 4.0, speed, on_progress=seen.append)
+    assert np.array_equal(plain.eta, reported.eta) and np.array_equal(plain.time_s, reported.time_s)
+    assert seen == sorted(seen) and seen[0] == 0.0 and 2.9 <= seen[-1] < 4.0 and len(seen) >= 4

@@ -23,6 +23,7 @@ from wing_sim.cli.common import (
     marching_limits,
     model_from_args,
     print_json,
+    progress,
     seconds_per_tick,
     warn_if_heavy,
 )
@@ -194,9 +195,12 @@ def run(args) -> int:
     turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
     if (gusts or turbulence) and args.integrator != "fixed":
         raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
-    history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
-                       integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
-                       atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
+    with progress(args, total=round(args.duration, 3), desc="simulate", unit=" s") as bar:
+        advance = lambda t_s: bar.update(round(t_s - bar.n, 3))
+        history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
+                           integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
+                           atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence,
+                           on_progress=None if bar.disable else advance)
     if args.output:
         history.save(args.output)
     summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,

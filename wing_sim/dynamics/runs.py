@@ -105,7 +105,7 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
              kicks: tuple[tuple[float, float], ...] = (), eta0=None, integrator: str = "fixed", dt_s: float = 0.001,
              sample_dt_s: float = 0.005, limits: ValidityLimits = ValidityLimits(), method: str = "DOP853",
              rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1, gusts=(),
-             turbulence=None) -> TimeHistory:
+             turbulence=None, on_progress=None) -> TimeHistory:
     """Time response of `model` over [0, duration_s] (SI units), sampled every sample_dt_s.
 
     airspeed_mps: a number or a function of time t (s); flap_command_rad: None, a (F,) array or a
@@ -120,6 +120,8 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
     rtol, atol) on the wing together with the continuous-time actuator law
     (`FlapActuator.derivative`), airspeed and command evaluated at every solver time.
     The run stops early (valid = False) when the state leaves the validity limits.
+    on_progress(t_s), if given, is called with the simulated time reached, about every
+    PROGRESS_INTERVAL_S of simulated time (fixed integrator without gusts; a progress bar).
     """
     if not (duration_s > 0 and math.isfinite(duration_s)):
         raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
@@ -145,7 +147,7 @@ def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick
     if gust_input.active:
         history = _run_gust(sim, n_ticks, every, speed, flaps, kick_ticks, gust_input)
     elif integrator == "fixed":
-        history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks)
+        history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks, on_progress)
     else:
         history = _run_reference(sim, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol)
     history.info.update(integrator=integrator, dt_s=dt_s, sample_dt_s=every * dt_s, duration_s=n_ticks * dt_s,
@@ -206,13 +208,20 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
     return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
 
 
-def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> TimeHistory:
+PROGRESS_INTERVAL_S = 1.0   # simulated time between on_progress calls of `simulate`
+
+
+def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, on_progress=None) -> TimeHistory:
     dt = sim.dt_s
     times, states, speeds, flap_log = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()]
     pending = list(kick_ticks)
     if getattr(speed, "constant", False) and getattr(flaps, "constant", False):
-        return _run_fixed_batched(sim, n_ticks, every, speed(0.0), flaps(0.0), pending, (times, states, speeds, flap_log))
+        return _run_fixed_batched(sim, n_ticks, every, speed(0.0), flaps(0.0), pending, (times, states, speeds, flap_log),
+                                  on_progress)
+    report = max(1, int(round(PROGRESS_INTERVAL_S / dt)))
     for k in range(n_ticks):
+        if on_progress is not None and k % report == 0:
+            on_progress(k * dt)
         while pending and pending[0][0] <= k:
             sim.kick(pending.pop(0)[1])
         t_mid = (k + 0.5) * dt
@@ -226,7 +235,7 @@ def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> Time
     return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason)
 
 
-def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, logs) -> TimeHistory:
+def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, logs, on_progress=None) -> TimeHistory:
     """_run_fixed for constant airspeed and command: whole stretches between kicks in one compiled call.
 
     The kernel records the state every `every` ticks; validity is then checked on the samples (the
@@ -248,6 +257,9 @@ def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, lo
                 flap_log.append(sim.actuator.beta.copy())
             continue
         stop = min(n_ticks, pending[0][0] if pending else n_ticks)
+        if on_progress is not None:   # compiled stretches of about PROGRESS_INTERVAL_S, reported between them
+            on_progress(k * sim.dt_s)
+            stop = min(stop, k + every * max(1, int(round(PROGRESS_INTERVAL_S / (every * sim.dt_s)))))
         n_samples = (stop - k) // every
         if n_samples == 0:
             sim.advance(stop - k, speed, flaps)
