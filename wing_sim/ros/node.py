@@ -84,7 +84,8 @@ class PolledGroup(CallbackGroup):
         pass
 
 
-MAX_TAKE_PER_CALL = 500     # commands taken at most per take_commands call (a flood cannot starve the ticks)
+MAX_TAKE_PER_CALL = 500     # commands taken at most per take_commands call
+TAKE_BUDGET_PERIODS = 0.25  # ... and for at most this fraction of a tick period: a flood cannot starve the ticks
 POLL_WHILE_IDLE_S = 0.01    # paused or in ERROR: commands are still taken (and counted) this often
 DUPLICATE_WATCH_S = 10.0    # an older node of the same name seen this long after start: refuse
 PACING_WARN_RATIO = 0.9     # achieved / requested real-time factor below which /diagnostics says WARN
@@ -289,15 +290,20 @@ class WingSimNode(Node):
 
     # ------------------------------------------------------------------ inputs
     def take_commands(self, limit: int = MAX_TAKE_PER_CALL) -> int:
-        """Take the queued command messages (at most `limit`), check and apply them in arrival order;
-        count the messages lost before each (sequence gaps). Returns how many were taken."""
+        """Take the queued command messages (at most `limit`, and for at most TAKE_BUDGET_PERIODS of
+        a tick period), check and apply them in arrival order (per topic, topics in turn); count the messages lost before each
+        (sequence gaps). What is left stays queued for the next call. Returns how many were taken."""
         taken = 0
-        for sub, handler, dropped, gaps in self._commands:
-            while taken < limit:
+        deadline = time.perf_counter() + TAKE_BUDGET_PERIODS / self._values["rate_hz"]
+        pending = list(self._commands)
+        while pending and taken < limit and (taken == 0 or time.perf_counter() < deadline):
+            for entry in list(pending):        # one message per topic in turn: no topic starves the other
+                sub, handler, dropped, gaps = entry
                 with sub.handle:
                     item = sub.handle.take_message(sub.msg_type, sub.raw)
                 if item is None:
-                    break
+                    pending.remove(entry)
+                    continue
                 msg, info = item
                 lost = gaps.observe(info.get("publication_sequence_number"))
                 if lost:
