@@ -192,7 +192,9 @@ def wing_file(tree: Path, tmp: Path, name: str, edit) -> str:
     return str(path)
 
 
-BOMB = "".join(f"l{i}: &l{i} [{','.join([f'*l{i - 1}'] * 9) if i else ','.join(['lol'] * 9)}]\n" for i in range(9))
+# billion laughs inside `description` (a key every version accepts), its 9^9 leaves the value of semi_span_m
+BOMB = "description:\n" + "".join(f"  - &l{i} [{','.join([f'*l{i - 1}'] * 9) if i else ','.join(['lol'] * 9)}]\n"
+                                  for i in range(9))
 
 
 def case1_recorder_full_disk(t: Tree) -> dict:
@@ -253,7 +255,8 @@ def case3_commands_behind(t: Tree) -> dict:
 
 
 def case4_bombs(t: Tree) -> dict:
-    bomb = wing_file(t.tree, t.tmp, "bomb.yaml", lambda b: BOMB + b.replace("semi_span_m: 16.0", "semi_span_m: *l8"))
+    bomb = wing_file(t.tree, t.tmp, "bomb.yaml", lambda b: BOMB + b.replace("semi_span_m: 16.0", "semi_span_m: *l8")
+                     .replace("description:", "notes:"))
     big = wing_file(t.tree, t.tmp, "big.yaml", lambda b: b + "description: [" + ",".join(["1"] * 25_000_000) + "]\n")
     out = {"simulate_bomb": t.cli("simulate", "--wing", bomb, "--duration", "0.1", timeout=40),
            "simulate_50MB": t.cli("simulate", "--wing", big, "--duration", "0.1", timeout=40)}

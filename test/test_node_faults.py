@@ -103,9 +103,9 @@ def test_pacing_ok_when_on_time_warn_levels_documented(context):
     probe = Probe(context)
     try:
         wait_matched(node, probe)
-        end = time.monotonic() + 2.6
-        node.run(until=lambda n: time.monotonic() >= end)
-        assert probe.wait_for(lambda: probe.count("diag") >= 2, 5.0)
+        end = time.monotonic() + 20.0
+        node.run(until=lambda n: probe.count("diag") >= 3 or time.monotonic() >= end)
+        assert probe.count("diag") >= 3
         status = last_status(probe)
         achieved = float(status.values["real_time_factor"])
         if achieved >= 0.9:                                   # a loaded machine may be behind
