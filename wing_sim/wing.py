@@ -1,6 +1,6 @@
 """Wing and typical-section descriptions: YAML in, validated plain data out (SI units).
 
-A wing file describes a uniform cantilever wing (INTERFACES.md "Wing files"); a file with
+A wing file describes a uniform cantilever wing (docs/wing_files.md; presets in config/wings/); a file with
 `kind: typical_section` describes a 2-DOF section per unit span (seed Table 2). Loading refuses
 a missing, unknown, non-numeric, non-positive or unit-inconsistent value, a value outside the
 physical range the model is meant for (`PHYSICAL_RANGES`, cross-checks in `_check_wing_physics`),
@@ -15,20 +15,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from wing_sim.bounded_yaml import YamlLimitError, load_bounded
+from wing_sim.presets import wings_dir
 
-__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "wing_from_dict", "preset_path", "PRESETS_DIR",
-           "PHYSICAL_RANGES", "MAX_FLAPS", "MAX_FIRST_BENDING_RAD_S", "MAX_FIRST_TORSION_RAD_S", "MIN_SPAN_PER_CHORD"]
+__all__ = ["Flap", "Wing", "TypicalSection", "WingFileError", "load_wing", "read_wing_data", "wing_keys", "wing_from_dict",
+           "preset_path", "PRESETS_DIR", "PHYSICAL_RANGES", "MAX_FLAPS", "MAX_FIRST_BENDING_RAD_S",
+           "MAX_FIRST_TORSION_RAD_S", "MIN_SPAN_PER_CHORD"]
 
-def _presets_dir() -> Path:
-    """config/wings of the source tree, or share/wing_sim/config/wings of an installed package."""
-    import sys
-
-    candidates = [Path(__file__).resolve().parent.parent / "config" / "wings",
-                  Path(sys.prefix) / "share" / "wing_sim" / "config" / "wings"]
-    return next((c for c in candidates if c.is_dir()), candidates[0])
-
-
-PRESETS_DIR = _presets_dir()
+PRESETS_DIR = wings_dir()   # config/wings of a checkout or the installed package data (wing_sim.config)
 
 
 class WingFileError(ValueError):
@@ -325,8 +318,12 @@ def preset_path(name: str) -> Path:
     return PRESETS_DIR / f"{name}.yaml"
 
 
-def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
-    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+def read_wing_data(spec: str | os.PathLike) -> dict:
+    """The mapping of a wing file (preset name or YAML path), unvalidated, with its `name` filled in.
+
+    Plain data a study can ship to remote workers and edit key by key before `wing_from_dict`
+    validates it. Raises WingFileError for a missing preset, an unreadable file or bad YAML.
+    """
     path = Path(spec)
     if not path.suffix and not path.exists():
         path = preset_path(str(spec))
@@ -341,4 +338,14 @@ def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
         raise WingFileError(f"wing: {exc}") from None
     if not isinstance(data, dict):
         raise WingFileError(f"wing: {path}: expected a mapping of keys to values, got {type(data).__name__}")
-    return wing_from_dict(data, name=path.stem)
+    return {**data, "name": str(data.get("name", path.stem))}
+
+
+def wing_keys(kind: str = "wing") -> tuple[str, ...]:
+    """The numeric keys a wing file of this kind ('wing' or 'typical_section') accepts."""
+    return tuple(_SECTION_KEYS if kind == "typical_section" else _WING_KEYS)
+
+
+def load_wing(spec: str | os.PathLike) -> Wing | TypicalSection:
+    """Load a wing from a preset name or a YAML path; raises WingFileError naming the bad key."""
+    return wing_from_dict(read_wing_data(spec))
