@@ -289,3 +289,20 @@ def test_warm_up_changes_neither_the_state_nor_later_steps(hale):
         warmed.step(36.0 + 0.01 * k, flap)
         cold.step(36.0 + 0.01 * k, flap)
     np.testing.assert_array_equal(warmed.x, cold.x)
+
+
+def test_lco_at_36_mps_equals_the_run_before_the_one_kernel_refactor():
+    """hale 5+5 nonlinear, 36 m/s from a 0.5 m/s kick, 60 s at 1 ms (`wing-sim simulate --speed 36`):
+    the LCO measured before the numpy right-hand side was removed (main at 6119917) and now, to 1e-9.
+    Every recorded column agreed to 1.1e-13 when the kernel took over (issue 13)."""
+    from wing_sim.analysis.lco import lco_summary
+    from wing_sim.dynamics.aeroelastic import build_model
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.wing import load_wing
+
+    model = build_model(load_wing("hale"), 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True)
+    history = simulate(model, 60.0, 36.0)
+    lco = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid)["lco"]
+    assert abs(lco["tip_twist_amplitude_deg"] - 7.86671336498001) < 1e-9
+    assert abs(lco["tip_deflection_amplitude_m"] - 0.06311205670417284) < 1e-9
+    assert abs(lco["frequency_hz"] - 3.4893636509859314) < 1e-9
