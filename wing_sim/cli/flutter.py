@@ -43,6 +43,8 @@ def plot_vg(result, path: str, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from wing_sim.analysis.flutter import INCOMPRESSIBLE_LIMIT_MPS
+
     sweep = result.sweep
     fig, (ax_g, ax_w) = plt.subplots(2, 1, sharex=True, figsize=(10, 8))
     for j, label in enumerate(sweep.branch_labels):
@@ -64,10 +66,10 @@ def plot_vg(result, path: str, title: str) -> None:
         U = result.divergence_speed_mps
         for ax in (ax_g, ax_w):
             ax.axvline(U, color="k", ls=":", lw=1.2, label=f"divergence {U:.2f} m/s" if ax is ax_g else None)
-    if sweep.speeds_mps[-1] > 102.1:  # Mach 0.3 at sea level
+    if sweep.speeds_mps[-1] > INCOMPRESSIBLE_LIMIT_MPS:
         for ax in (ax_g, ax_w):
-            ax.axvspan(102.1, sweep.speeds_mps[-1], color="0.5", alpha=0.08, lw=0)
-        ax_w.text(103.0, 0.97, "Mach > 0.3:\nincompressible aero", transform=ax_w.get_xaxis_transform(),
+            ax.axvspan(INCOMPRESSIBLE_LIMIT_MPS, sweep.speeds_mps[-1], color="0.5", alpha=0.08, lw=0)
+        ax_w.text(INCOMPRESSIBLE_LIMIT_MPS + 1.0, 0.97, "Mach > 0.3:\nincompressible aero", transform=ax_w.get_xaxis_transform(),
                   va="top", fontsize=7, color="0.3")
     ax_g.set_ylabel("damping ratio zeta (-)")
     ax_w.set_ylabel("frequency (rad/s)")
