@@ -1,6 +1,7 @@
 """Studies on dask (wing_sim.studies, `wing-sim sweep`, `wing-sim flutter-map`): specs, failures, identical
 records serial / LocalCluster / remote scheduler, a worker killed mid-study, Ctrl-C. Short runs, small models."""
 import json
+import math
 import os
 import pty
 import re
@@ -244,3 +245,45 @@ def test_ctrl_c_cancels_closes_the_cluster_and_writes_the_partial_table(tmp_path
     assert "Traceback" not in term.text  # the workers ignore the SIGINT; the client shuts them down
     time.sleep(1)
     assert not [c for c in children if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+
+
+def test_intervals_cover_known_values():
+    """mean_ci and quantile_ci cover the true mean / quantile at about their confidence; exceedance is the
+    empirical survival function with Clopper-Pearson bounds (seeded samples of known distributions)."""
+    from wing_sim.studies.statistics import exceedance, mean_ci, quantile_ci
+
+    rng = np.random.default_rng(16)
+    trials = 400
+    mean_hits = 0
+    quantile_hits = 0
+    for _ in range(trials):
+        e = mean_ci(rng.normal(3.0, 2.0, 20))
+        mean_hits += e.low <= 3.0 <= e.high
+        q = quantile_ci(rng.exponential(1.0, 200), 0.9)
+        quantile_hits += q.low <= -math.log(0.1) <= q.high
+    assert 0.92 <= mean_hits / trials <= 0.98
+    assert 0.93 <= quantile_hits / trials <= 0.995  # order-statistic intervals are conservative
+    x = rng.uniform(0.0, 1.0, 1000)
+    e = exceedance(x)
+    levels, p = np.array(e["level"]), np.array(e["probability"])
+    assert p[0] == pytest.approx(0.999) and p[-1] == 0.0 and np.all(np.diff(p) < 0)
+    inside = (np.array(e["low"]) <= 1 - levels) & (1 - levels <= np.array(e["high"]))
+    assert inside.mean() > 0.9
+
+
+def test_monte_carlo_in_light_turbulence_is_linear_and_near_the_lyapunov_rms(capsys, tmp_path):
+    """Doubling sigma doubles every RMS (same seeds, light turbulence: the linear regime); the mean RMS lies
+    near the linear wing's Lyapunov RMS (an independent computation; 8 short runs, a loose bound)."""
+    common = ["monte-carlo", "--modes", "2", "2", "--seeds", "8", "--duration", "20", "--settle", "2",
+              "--scheduler", "serial", "--json"]
+    light = json.loads(_run(capsys, *common, "--turbulence", "dryden:sigma=0.01,length=25,seed=100",
+                            "--table", str(tmp_path / "mc"), "--plot", str(tmp_path / "mc.png")))
+    double = json.loads(_run(capsys, *common, "--turbulence", "dryden:sigma=0.02,length=25,seed=100"))
+    assert light["runs"] == 8 and light["failed"] == 0
+    for name, s in light["statistics"].items():
+        assert double["statistics"][name]["rms"]["mean"]["value"] / s["rms"]["mean"]["value"] == pytest.approx(2.0, rel=0.01)
+        assert s["rms"]["mean"]["value"] == pytest.approx(light["linear_rms"][name], rel=0.35)
+        assert s["peak"]["mean"]["low"] < s["peak"]["mean"]["value"] < s["peak"]["mean"]["high"]
+    rows = pq.read_table(tmp_path / "mc.parquet").to_pylist()
+    assert [r["seed"] for r in rows] == list(range(100, 108))  # seed fixed per run before submission
+    assert (tmp_path / "mc.png").read_bytes()[:4] == b"\x89PNG"

@@ -191,11 +191,13 @@ def parse_range(text: str) -> np.ndarray:
         raise ValueError(f"--speeds: expected START:STOP:STEP with STOP > START and STEP > 0, or a,b,c; got {text!r}") from None
 
 
-def add_study_arguments(parser: argparse.ArgumentParser, what: str) -> None:
-    """Options of the commands that run many independent runs (wing_sim.studies): where and what out."""
-    parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
-                        help=f"{what} over a wing-file key or model option, N values from START to STOP "
-                        "(or KEY=a,b,c); repeat for a grid")
+def add_study_arguments(parser: argparse.ArgumentParser, what: str | None) -> None:
+    """Options of the commands that run many independent runs (wing_sim.studies): where and what out;
+    --vary too unless `what` is None."""
+    if what is not None:
+        parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
+                            help=f"{what} over a wing-file key or model option, N values from START to STOP "
+                            "(or KEY=a,b,c); repeat for a grid")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes of the embedded dask LocalCluster, "
                         ">= 1 (default: all cores)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",

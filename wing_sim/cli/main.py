@@ -1,4 +1,5 @@
-"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, flutter-map, lift, bag).
+"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, flutter-map,
+monte-carlo, gust, lift, bag).
 
 Each subcommand lives in wing_sim/cli/<name>.py with `add_arguments(parser)` and `run(args) -> int`.
 Errors (bad wing files, bad options) print one line `wing-sim: error: ...` and exit non-zero.
@@ -21,6 +22,7 @@ COMMANDS = {
     "simulate": "nonlinear time response, LCO amplitude/frequency/spectrum",
     "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram), over further keys with --vary",
     "flutter-map": "linear flutter speed over one or two wing-file keys or model options (--vary)",
+    "monte-carlo": "peak and RMS loads in seeded turbulence over many seeds, with intervals and exceedance",
     "gust": "linear gust response: frequency response to w_g, RMS in turbulence (PSD method)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze, recover",

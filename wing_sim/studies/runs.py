@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-__all__ = ["model_spec", "wing_of", "model_of", "simulate_run", "flutter_run"]
+__all__ = ["model_spec", "wing_of", "model_of", "simulate_run", "flutter_run", "turbulence_run", "TURBULENCE_OUTPUTS"]
 
 _MODEL_KEYS = ("wing", "bending_modes", "torsion_modes", "aero_model", "aero_options", "damping_ratio",
                "nonlinear_stiffness", "nonlinear_inertia")
@@ -85,3 +85,30 @@ def flutter_run(spec: dict) -> dict:
             "flutter_frequency_rad_s": result.flutter_frequency_rad_s,
             "divergence_speed_mps": result.divergence_speed_mps,
             "unstable_at_lowest_speed": result.unstable_at_lowest_speed}
+
+
+TURBULENCE_OUTPUTS = ("root_bending_moment_nm", "tip_deflection_m", "tip_twist_deg")
+
+
+def turbulence_run(spec: dict) -> dict:
+    """One seed: simulate in the spec's turbulence ({model, sigma_mps, length_m, seed}) from rest (plus
+    the spec's kick), then peak |y| and RMS of y about zero over t >= settle_s for TURBULENCE_OUTPUTS."""
+    from wing_sim.disturbances.turbulence import TurbulenceSpec
+    from wing_sim.dynamics.simulator import ValidityLimits, simulate
+
+    limits = ValidityLimits(math.radians(spec["max_twist_deg"]), spec["max_deflection_fraction"])
+    history = simulate(model_of(spec), spec["duration_s"], spec["airspeed_mps"], None,
+                       kick_tip_velocity_mps=spec["kick_tip_velocity_mps"], dt_s=spec["dt_s"],
+                       sample_dt_s=spec["sample_dt_s"], min_substeps=spec["substeps"], limits=limits,
+                       turbulence=TurbulenceSpec(**spec["turbulence"]))
+    keep = history.time_s >= spec["settle_s"]
+    series = {"root_bending_moment_nm": history.root_bending_moment_nm, "tip_deflection_m": history.tip_deflection_m,
+              "tip_twist_deg": np.degrees(history.tip_twist_rad)}
+    out = {"status": "ok" if history.valid else "failed", "reason": history.reason, "valid": history.valid,
+           "final_time_s": float(history.time_s[-1]), "seed": int(spec["turbulence"]["seed"]),
+           "rms_gust_mps": float(np.sqrt(np.mean(history.gust_mps[keep] ** 2))) if keep.any() else math.nan}
+    for name, y in series.items():
+        y = y[keep]
+        out[f"peak_{name}"] = float(np.max(np.abs(y))) if y.size else math.nan
+        out[f"rms_{name}"] = float(np.sqrt(np.mean(y**2))) if y.size else math.nan
+    return out
