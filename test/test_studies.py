@@ -176,9 +176,9 @@ def dask_cluster(tmp_path):
             assert procs["scheduler"].poll() is None and time.monotonic() < deadline, (tmp_path / "scheduler.log").read_text()
             time.sleep(0.1)
         address = json.loads(file.read_text())["address"]
-        for name in ("wA", "wB"):
+        for name, preload in (("wA", []), ("wB", ["--preload", "wing_sim.studies.warmup"])):  # as docs/studies.md
             start(name, "worker", address, "--name", name, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
-                  "--no-dashboard")
+                  "--no-dashboard", *preload)
         with Client(address, timeout="30s") as client:
             client.wait_for_workers(2, timeout=120)
         yield address, procs

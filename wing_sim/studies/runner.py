@@ -138,13 +138,18 @@ def _run_serial(task, specs, on_done, start) -> StudyResult:
     return _finish(done, len(specs), start, 1, "serial")
 
 
+def _has_plugin(name: str, dask_scheduler=None) -> bool:
+    return name in dask_scheduler.worker_plugins
+
+
 def _run_dask(client, task, specs, on_done, label, start, where) -> StudyResult:
     from dask.base import tokenize
     from distributed import as_completed
 
     from wing_sim.studies.warmup import WarmNumba
 
-    client.register_plugin(WarmNumba())
+    if not client.run_on_scheduler(_has_plugin, WarmNumba.name):  # once per cluster, not per study
+        client.register_plugin(WarmNumba())
     n_workers = len(client.scheduler_info().get("workers", {}))
     prefix = f"wing-sim-{label}-{tokenize(getattr(task, '__qualname__', repr(task)), specs)[:10]}"
     keys = [f"{prefix}-{i}" for i in range(len(specs))]
@@ -152,15 +157,14 @@ def _run_dask(client, task, specs, on_done, label, start, where) -> StudyResult:
     done, duplicates, futures = {}, 0, []
     try:
         futures = client.map(execute, [task] * len(specs), range(len(specs)), specs, key=keys)
-        for future in as_completed(futures):
+        for future, value in as_completed(futures, with_results=True, raise_errors=False):  # results fetched in bulk
             i = index_of[future.key]
             if i in done:
                 duplicates += 1
                 continue
-            try:
-                done[i] = future.result()
-            except Exception as exc:  # the task could not finish (e.g. its workers kept dying)
-                done[i] = ({"index": i, "status": "failed", "reason": f"{type(exc).__name__}: {exc}"}, {})
+            if future.status == "error":  # the task could not finish (e.g. its workers kept dying)
+                value = ({"index": i, "status": "failed", "reason": f"{type(value).__name__}: {value}"}, {})
+            done[i] = value
             future.release()
             on_done(done[i][0])
     except KeyboardInterrupt:
