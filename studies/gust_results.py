@@ -22,7 +22,8 @@ from wing_sim.analysis.lco import analyze
 from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.turbulence import TurbulenceSpec
 from wing_sim.dynamics.aeroelastic import build_model
-from wing_sim.dynamics.simulator import ValidityLimits, simulate
+from wing_sim.dynamics.runs import simulate
+from wing_sim.dynamics.simulator import ValidityLimits
 from wing_sim.wing import load_wing
 
 RESULTS = Path(__file__).resolve().parent / "results"

@@ -36,6 +36,8 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
 
+from wing_sim import package_version
+from wing_sim.realtime.parameters import RECORDED_PARAMETERS
 from wing_sim_msgs_py import topics
 
 __all__ = ["TopicSpec", "resolve_topics", "BagWriter", "WriterStats", "record", "main"]
@@ -283,6 +285,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
+    from wing_sim.realtime.collector import RealtimeCollector
     from wing_sim_msgs_py import conversions, qos
 
     if not specs:
@@ -301,6 +304,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
                signal_handler_options=SignalHandlerOptions.NO)
     writer = None
     node = None
+    collector = RealtimeCollector()
     try:
         node = rclpy.create_node(_RECORDER_NODE_NAME, context=context,
                                  parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
@@ -317,10 +321,12 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         log(f"wing_sim_recorder: recording {len(specs)} topics to {writer.path} "
             f"({', '.join(s.name for s in specs)})")
         end = None if duration_s is None else time.monotonic() + duration_s
+        collector.enter()     # no collector pause in the intake (wing_sim.realtime.collector)
         while not stop.is_set() and writer.failed is None and (end is None or time.monotonic() < end):
             executor.spin_once(timeout_sec=0.05)
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
+            collector.idle(time.monotonic())
         if counts.at_stop is None:
             counts.at_stop = counts.received
         if writer.failed is None:
@@ -334,6 +340,7 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
             f"{stats.flushes} chunk flushes)")
         return stats
     finally:
+        collector.exit()
         if writer is not None:  # an exception on the way: still close what was written
             try:
                 writer.close()
@@ -347,10 +354,9 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
             signal.signal(s, handler)
 
 
-RECORDED_PARAMETERS = ("wing", "aero_model", "bending_modes", "torsion_modes", "rate_hz", "real_time_factor",
-                       "nonlinear_stiffness", "nonlinear_inertia", "structural_damping")
-"""Parameters of the wing_sim node stored in the bag's custom_data as `wing_sim.param.<name>`
-(`wing-sim bag rrd` draws the wing from `wing` and the modal_state joint counts)."""
+# RECORDED_PARAMETERS (wing_sim.realtime.parameters): the node parameters stored in the bag's
+# custom_data as `wing_sim.param.<name>` (`wing-sim bag rrd` draws the wing from `wing` and the
+# modal_state joint counts).
 
 
 class _ParameterProbe:
@@ -448,6 +454,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--duration", type=float, default=None, metavar="S",
                         help="stop after S wall-clock seconds (default: until SIGINT/SIGTERM)")
     parser.add_argument("--list", action="store_true", help="print the recordable topics and exit")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
     return parser
 
 

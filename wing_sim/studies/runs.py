@@ -55,7 +55,8 @@ _UNSETTLED = {"rms_tip_deflection_m": math.nan, "rms_tip_twist_deg": math.nan, "
 def simulate_run(spec: dict) -> dict:
     """One airspeed: simulate from rest + kick, analyse the settled window (SI units, angles in deg)."""
     from wing_sim.analysis.lco import analyze
-    from wing_sim.dynamics.simulator import ValidityLimits, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import ValidityLimits
 
     limits = ValidityLimits(math.radians(spec["max_twist_deg"]), spec["max_deflection_fraction"])
     history = simulate(model_of(spec), spec["duration_s"], spec["airspeed_mps"], None,
@@ -94,7 +95,8 @@ def turbulence_run(spec: dict) -> dict:
     """One seed: simulate in the spec's turbulence ({model, sigma_mps, length_m, seed}) from rest (plus
     the spec's kick), then peak |y| and RMS of y about zero over t >= settle_s for TURBULENCE_OUTPUTS."""
     from wing_sim.disturbances.turbulence import TurbulenceSpec
-    from wing_sim.dynamics.simulator import ValidityLimits, simulate
+    from wing_sim.dynamics.runs import simulate
+    from wing_sim.dynamics.simulator import ValidityLimits
 
     limits = ValidityLimits(math.radians(spec["max_twist_deg"]), spec["max_deflection_fraction"])
     history = simulate(model_of(spec), spec["duration_s"], spec["airspeed_mps"], None,
