@@ -81,7 +81,8 @@ def _client(scheduler: str | None, workers: int):
     if scheduler is None:
         with _sigint_ignored():  # the worker processes inherit it: Ctrl-C reaches this process alone
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=None, silence_logs=logging.ERROR,  # no dashboard, and the
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})  # HTTP routes on a free port
         with cluster, Client(cluster) as client:
             yield client
         return
