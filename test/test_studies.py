@@ -73,6 +73,14 @@ def test_failed_runs_are_recorded_and_the_study_goes_on(tmp_path):
     assert csv_path.read_text().splitlines()[0].startswith("index,status,reason,wing,")
 
 
+def test_sweep_cli_goes_on_past_a_run_that_raised(capsys, tmp_path):
+    out = json.loads(_run(capsys, "sweep", "--speeds", "30", "--modes", "1", "1", "--duration", "2", "--vary",
+                          "gj_n_m2=-1,1e4", "--scheduler", "serial", "--json", "--plot", str(tmp_path / "s.png")))
+    assert out["speeds_mps"] == [30.0, 30.0] and out["gj_n_m2"] == [-1.0, 1e4] and out["runs"] == 2
+    assert out["status"] == ["failed", "ok"] and out["reason"][0] == "WingFileError: gj_n_m2: must be positive, got -1.0"
+    assert out["rms_tip_twist_deg"][0] is None and out["decayed"][1] is True
+
+
 def test_serial_and_local_cluster_give_identical_records(tmp_path):
     specs = short_specs([30.0, 34.0, 36.0, 38.0])
     serial = run_study(simulate_run, specs, scheduler="serial")

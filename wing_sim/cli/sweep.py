@@ -147,6 +147,8 @@ def run(args) -> int:
     if result is None:
         return 130
     results, keys = result.records, [k for k, _ in axes]
+    for r in results:  # a run that raised has no outputs, its airspeed is still its input's
+        r.setdefault("speed_mps", specs[r["index"]]["airspeed_mps"])
     _no_frequency_when_decayed(results)
     varied = {k: [get_input(specs[r["index"]], k) for r in results] for k in keys}
     groups = [", ".join(f"{k}={varied[k][i]:g}" for k in keys) for i in range(len(results))]
