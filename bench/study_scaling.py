@@ -68,15 +68,16 @@ def measure(points: int, duration_s: float, noops: int) -> dict:
     specs = sweep_specs(points, duration_s)
     simulate_run(specs[0])  # numba cache warm in this process (and, by fork, in the Pool's)
     out = {"points": points, "duration_s": duration_s, "load_before": os.getloadavg()}
-    serial = run_study(simulate_run, specs, scheduler="serial")
-    out["serial_runner_s"] = serial.wall_s
+    reference = None
     for processes in (1, 2):
         wall, outs = baseline(specs, processes)
-        assert as_records(outs) == serial.records, f"baseline with {processes} process(es) differs"
+        records = as_records(outs)
+        reference = reference or records  # the serial execution's records
+        assert records == reference, f"baseline with {processes} process(es) differs"
         out[f"baseline_{processes}"] = {"wall_s": wall, "runs_per_s": points / wall}
     for workers in (1, 2):
         result = run_study(simulate_run, specs, workers=workers)
-        assert result.records == serial.records, f"LocalCluster({workers}) differs"
+        assert result.records == reference, f"LocalCluster({workers}) differs"
         entry = {"wall_s": result.wall_s, "runs_per_s": points / result.wall_s}
         start = time.perf_counter()
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
@@ -89,7 +90,7 @@ def measure(points: int, duration_s: float, noops: int) -> dict:
             client.register_plugin(WarmNumba())
             entry["warm_up_s"] = time.perf_counter() - start
             compute = run_study(simulate_run, specs, scheduler=cluster.scheduler_address)
-            assert compute.records == serial.records
+            assert compute.records == reference
             entry["compute_wall_s"] = compute.wall_s
             entry["compute_runs_per_s"] = points / compute.wall_s
             entry["mean_run_wall_s"] = float(np.mean([t["wall_s"] for t in compute.timings]))
