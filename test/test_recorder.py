@@ -355,7 +355,8 @@ def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spa
     ticks go out at 1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
     state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
     them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000 in one 6 s stop
-    (and nothing in another run under load average 15). Per topic, the
+    (and nothing in another run under load average 15); with three 5 s stops tip_state lost 669 of
+    20 000 and /clock 2543. Per topic, the
     losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
     the publisher counted as published minus what the bag holds."""
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
