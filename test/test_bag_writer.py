@@ -137,3 +137,22 @@ def test_simulate_bag_equals_node_and_recorder(tmp_path, spawn_python):
     assert list(first.position)[-1] == 0.5          # the kick went into the first tick on both sides
     print(f"simulate --bag vs node + recorder: {n_ticks} ticks, {len(compared)} topics equal to 1e-12; "
           f"node bag topics {sorted(node_summary)}; model bag topics {sorted(model_summary)}")
+
+
+def test_simulate_and_sweep_write_the_same_bag_for_the_same_run(tmp_path, capsys):
+    """`simulate --bag` and `sweep --bag` at one airspeed write bags with the same tip_state values;
+    every tick is there (0.3 s at 1 kHz)."""
+    from wing_sim.bags.tools import read_messages
+    from wing_sim.cli.main import main
+
+    assert main(["simulate", "--speed", "33", "--duration", "0.3", "--bag", str(tmp_path / "sim")]) == 0
+    assert main(["sweep", "--speeds", "33", "--duration", "0.3", "--jobs", "1", "--bag", str(tmp_path / "sweep")]) == 0
+    capsys.readouterr()
+    tip = topics.fully_qualified(topics.TIP_STATE)
+    a = [m for _, _, _, m in read_messages(tmp_path / "sim", [tip])]
+    b = [m for _, _, _, m in read_messages(tmp_path / "sweep" / "run000_33.00mps", [tip])]
+    assert len(a) == len(b) == 300
+    for x, y in zip(a, b):
+        _same(x, y)
+    assert main(["sweep", "--speeds", "33", "--duration", "0.3", "--bag", str(tmp_path / "sweep")]) == 2
+    assert "--bag" in capsys.readouterr().err

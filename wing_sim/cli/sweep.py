@@ -42,6 +42,8 @@ def add_arguments(parser) -> None:
     add_marching_arguments(parser, "simulated time per run, s (default 60)")
     parser.add_argument("--speeds", default="30:42:0.5", help="airspeeds START:STOP:STEP (inclusive) or a,b,c, m/s")
     parser.add_argument("--plot", metavar="FILE.png", help="bifurcation diagram (twist peaks) and RMS against airspeed")
+    parser.add_argument("--bag", metavar="DIR", help="also write each run's rosbag2 (MCAP) bag, as node + recorder would, "
+                        "into DIR/runNNN_<speed>mps (wing_sim.bags.writer; in this process, after the study)")
     add_study_arguments(parser, "also sweep")
 
 
@@ -126,6 +128,32 @@ def _no_frequency_when_decayed(results: list[dict]) -> None:
             r["frequency_hz"] = None
 
 
+def _write_bags(directory: str, specs: list[dict], results: list[dict]) -> None:
+    """The bag of every run (same model, airspeed, kick, duration and step; stepped like the node by
+    wing_sim.bags.writer.run_to_bag); its path goes into the run's record as "bag"."""
+    from pathlib import Path
+
+    from wing_sim.bags.writer import RunInputs, run_to_bag
+    from wing_sim.dynamics.simulator import Simulator, ValidityLimits
+    from wing_sim.studies.runs import model_of
+
+    out = Path(directory)
+    if out.exists():
+        raise ValueError(f"--bag: {out} exists already (bags are never overwritten)")
+    out.mkdir(parents=True)
+    for r in results:
+        spec = specs[r["index"]]
+        limits = ValidityLimits(math.radians(spec["max_twist_deg"]), spec["max_deflection_fraction"])
+        sim = Simulator(model_of(spec), dt_s=spec["dt_s"], limits=limits, min_substeps=spec["substeps"])
+        speed, kick = float(spec["airspeed_mps"]), float(spec["kick_tip_velocity_mps"])
+        path = out / f"run{r['index']:03d}_{speed:.2f}mps"
+        run_to_bag(path, sim, spec["duration_s"], RunInputs(lambda t, u=speed: u, kicks=((0.0, kick),) if kick else ()),
+                   parameters={"bending_modes": spec["bending_modes"], "torsion_modes": spec["torsion_modes"],
+                               "aero_model": spec["aero_model"], "rate_hz": round(1.0 / spec["dt_s"]),
+                               "real_time_factor": 0.0})
+        r["bag"] = str(path)
+
+
 def run(args) -> int:
     from wing_sim.studies.runs import simulate_run
     from wing_sim.studies.specs import expand_grid, get_input
@@ -137,6 +165,8 @@ def run(args) -> int:
     axes = vary_axes(args, base, VARY_OPTIONS)
     specs = expand_grid(base, axes + [("airspeed_mps", speeds.tolist())])
     check_writable(args.plot, "--plot")
+    if args.bag and os.path.exists(args.bag):
+        raise ValueError(f"--bag: {args.bag} exists already (bags are never overwritten)")
     if many_modes(args):
         from wing_sim.cli.common import model_from_args
 
@@ -150,6 +180,8 @@ def run(args) -> int:
     for r in results:  # a run that raised has no outputs, its airspeed is still its input's
         r.setdefault("speed_mps", specs[r["index"]]["airspeed_mps"])
     _no_frequency_when_decayed(results)
+    if args.bag:
+        _write_bags(args.bag, specs, results)
     varied = {k: [get_input(specs[r["index"]], k) for r in results] for k in keys}
     groups = [", ".join(f"{k}={varied[k][i]:g}" for k in keys) for i in range(len(results))]
     p, q = args.modes
