@@ -22,6 +22,13 @@ wing_sim:
     airspeed_limits: [0.0, 80.0]    # m/s; commands outside are refused
     airspeed_slew_rate: 5.0         # m/s^2; 0 = airspeed commands apply at once
     kick_tip_velocity: 0.5          # m/s, tip-velocity impulse of ~/kick
+    # gusts and turbulence (docs/gusts.md); ~/gust adds a held vertical velocity, ~/trigger_gust fires a 1-cos gust
+    turbulence_model: "off"         # off | dryden | von_karman (vertical, frozen, seeded)
+    turbulence_sigma_mps: 1.0       # rms vertical velocity, m/s
+    turbulence_length_scale_m: 533.4  # L, m
+    turbulence_seed: 0              # (integer) noise seed: the same seed, rate and airspeed give the same series
+    gust_amplitude_mps: 1.0         # U_ds of the ~/trigger_gust 1-cos gust, m/s
+    gust_gradient_m: 10.0           # its gradient H (half length), m
     # outputs
     state_decimation: 1             # publish the state topics every N-th tick
     shape_rate_hz: 20.0             # ~/wing_shape rate in simulated time, Hz; 0 = off

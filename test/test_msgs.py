@@ -54,7 +54,8 @@ def test_every_endpoint_has_a_qos_profile_and_a_message_class():
 
 def test_joint_names():
     assert topics.modal_joint_names(2, 3) == ["bending_1", "bending_2", "torsion_1", "torsion_2", "torsion_3"]
-    assert topics.input_joint_names(2) == ["airspeed", "flap_1_command", "flap_2_command", "flap_1", "flap_2", "kick"]
+    assert topics.input_joint_names(2) == ["airspeed", "flap_1_command", "flap_2_command", "flap_1", "flap_2", "kick",
+                                          "gust_velocity"]
 
 
 def test_tip_state_round_trip():
@@ -119,10 +120,10 @@ def test_wing_shape_round_trip():
 
 
 def test_applied_inputs_round_trip():
-    msg = cv.applied_inputs_msg(4.0, 33.0, 0.5, [0.1, -0.1], [0.05, -0.04], [1.0, -0.9], 0.3)
+    msg = cv.applied_inputs_msg(4.0, 33.0, 0.5, [0.1, -0.1], [0.05, -0.04], [1.0, -0.9], 0.3, -1.25)
     back, other = cdr_round_trip(msg, topics.APPLIED_INPUTS.type)
     a = cv.applied_inputs_from_msg(back)
-    assert (a.time_s, a.airspeed_mps, a.airspeed_rate_mps2, a.kick_mps) == (4.0, 33.0, 0.5, 0.3)
+    assert (a.time_s, a.airspeed_mps, a.airspeed_rate_mps2, a.kick_mps, a.gust_mps) == (4.0, 33.0, 0.5, 0.3, -1.25)
     np.testing.assert_array_equal(a.flap_command_rad, [0.1, -0.1])
     np.testing.assert_array_equal(a.flap_rad, [0.05, -0.04])
     np.testing.assert_array_equal(a.flap_rate_rad_s, [1.0, -0.9])
@@ -133,6 +134,12 @@ def test_applied_inputs_round_trip():
     assert a0.flap_rad.size == 0 and a0.airspeed_mps == 20.0
     with pytest.raises(ValueError, match="flap_rad"):
         cv.applied_inputs_msg(0.0, 20.0, 0.0, [0.1], [], [])
+    # a recording made before the gust joint: read with gust 0
+    old = cv.applied_inputs_msg(1.0, 20.0, 0.0, [0.1], [0.1], [0.0], 0.2)
+    old.name, old.position, old.velocity = list(old.name)[:-1], list(old.position)[:-1], list(old.velocity)[:-1]
+    a1 = cv.applied_inputs_from_msg(old)
+    assert (a1.kick_mps, a1.gust_mps, a1.flap_rad.tolist()) == (0.2, 0.0, [0.1])
+    assert cv.gust_from_msg(cdr_round_trip(cv.gust_msg(-2.5), topics.GUST.type)[0]) == -2.5
 
 
 def test_commands_round_trip():

@@ -35,7 +35,7 @@ __all__ = [
     "TipPose", "tip_pose_msg", "tip_pose_from_msg",
     "RootLoads", "root_loads_msg", "root_loads_from_msg",
     "WingShape", "wing_shape_msg", "wing_shape_from_msg",
-    "AppliedInputs", "applied_inputs_msg", "applied_inputs_from_msg",
+    "AppliedInputs", "applied_inputs_msg", "applied_inputs_from_msg", "gust_msg", "gust_from_msg",
     "DiagnosticRecord", "diagnostics_msg", "diagnostics_from_msg", "OK", "WARN", "ERROR", "STALE",
     "clock_msg", "clock_from_msg",
 ]
@@ -259,7 +259,8 @@ def wing_shape_from_msg(msg: Marker) -> WingShape:
 @dataclass(frozen=True)
 class AppliedInputs:
     """What one tick applied: airspeed given to the model (m/s) and its rate (m/s^2), flap commands
-    given to the actuator model (rad), actuator flap angles (rad) and rates (rad/s), kick (m/s)."""
+    given to the actuator model (rad), actuator flap angles (rad) and rates (rad/s), kick (m/s),
+    vertical gust velocity at the end of the tick (m/s; 0 in recordings made before it was sent)."""
 
     time_s: float
     airspeed_mps: float
@@ -268,28 +269,41 @@ class AppliedInputs:
     flap_rad: np.ndarray
     flap_rate_rad_s: np.ndarray
     kick_mps: float
+    gust_mps: float = 0.0
 
 
 def applied_inputs_msg(time_s, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad,
-                       flap_rate_rad_s, kick_mps=0.0) -> JointState:
-    """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick (topics.input_joint_names).
-    position: m/s, rad, rad, m/s; velocity: m/s^2, 0, rad/s, 0; effort zeros."""
+                       flap_rate_rad_s, kick_mps=0.0, gust_mps=0.0) -> JointState:
+    """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick, gust_velocity (topics.input_joint_names).
+    position: m/s, rad, rad, m/s, m/s; velocity: m/s^2, 0, rad/s, 0, 0; effort zeros."""
     cmd = np.asarray(flap_command_rad, float).ravel()
     n = cmd.size
     flap = np.asarray(flap_rad, float).ravel()
     rate = np.asarray(flap_rate_rad_s, float).ravel()
     if flap.size != n or rate.size != n:
         raise ValueError(f"flap_rad and flap_rate_rad_s must have {n} entries like flap_command_rad")
-    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps]])
-    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0]])
+    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps, gust_mps]])
+    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0, 0.0]])
     return _joint_state(time_s, topics.input_joint_names(n), position, velocity)
 
 
 def applied_inputs_from_msg(msg: JointState) -> AppliedInputs:
-    n = (len(msg.name) - 2) // 2
+    """Also reads recordings made before the gust_velocity joint (gust_mps 0 there)."""
+    gust = bool(msg.name) and msg.name[-1] == topics.GUST_JOINT
+    n = (len(msg.name) - 2 - int(gust)) // 2
     p, v = np.asarray(msg.position, float), np.asarray(msg.velocity, float)
     return AppliedInputs(seconds(msg), float(p[0]), float(v[0]), p[1:1 + n], p[1 + n:1 + 2 * n],
-                         v[1 + n:1 + 2 * n], float(p[-1]))
+                         v[1 + n:1 + 2 * n], float(p[1 + 2 * n]), float(p[-1]) if gust else 0.0)
+
+
+def gust_msg(gust_mps: float) -> Float64:
+    """std_msgs/Float64 vertical gust velocity, m/s, positive up (~/gust)."""
+    return Float64(data=float(gust_mps))
+
+
+def gust_from_msg(msg: Float64) -> float:
+    """Vertical gust velocity in m/s (not validated: the node decides what it accepts)."""
+    return float(msg.data)
 
 
 # ---------------------------------------------------------------- diagnostics and clock

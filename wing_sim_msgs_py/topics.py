@@ -9,9 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "NODE_NAME", "FRAME_ROOT", "TIP_JOINTS", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
+    "NODE_NAME", "FRAME_ROOT", "TIP_JOINTS", "GUST_JOINT", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
-    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK",
+    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "GUST", "TRIGGER_GUST",
     "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS",
     "modal_joint_names", "input_joint_names", "flap_joint_names", "fully_qualified", "resolved_names",
 ]
@@ -25,6 +25,7 @@ TIP_JOINTS = ("tip_deflection", "tip_twist")
 DIAGNOSTIC_NAME = "simulation"   # DiagnosticStatus.name is "<node name>: simulation"
 HARDWARE_ID = "wing_sim"
 SHAPE_NAMESPACE = "wing_shape"   # Marker.ns of the elastic-axis LINE_STRIP
+GUST_JOINT = "gust_velocity"     # last joint of ~/applied_inputs (recordings made before it have none)
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,8 @@ WING_SHAPE = Endpoint("~/wing_shape", "visualization_msgs/msg/Marker", "shape",
                       "deformed elastic axis, LINE_STRIP in wing_root (lower rate)")
 APPLIED_INPUTS = Endpoint("~/applied_inputs", "sensor_msgs/msg/JointState", "state",
                           "inputs of this tick: airspeed (m/s, m/s^2), flap_k_command (rad), flap_k (rad, rad/s), "
-                          "kick (m/s tip-velocity impulse)")
+                          "kick (m/s tip-velocity impulse), gust_velocity (m/s: the vertical gust w_g at the end "
+                          "of the tick, topic + turbulence + 1-cos gusts)")
 DIAGNOSTICS = Endpoint("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", "diagnostics",
                        "real-time factor, step time, overruns, rejected inputs, validity, flutter margin")
 CLOCK = Endpoint("/clock", "rosgraph_msgs/msg/Clock", "clock", "simulated time (when publish_clock is true)")
@@ -60,10 +62,15 @@ CLOCK = Endpoint("/clock", "rosgraph_msgs/msg/Clock", "clock", "simulated time (
 RESET = Endpoint("~/reset", "std_srvs/srv/Trigger", doc="back to rest at initial_airspeed; clears ERROR")
 PAUSE = Endpoint("~/pause", "std_srvs/srv/SetBool", doc="data=true pauses stepping, false resumes")
 KICK = Endpoint("~/kick", "std_srvs/srv/Trigger", doc="tip-velocity impulse of kick_tip_velocity m/s")
+GUST = Endpoint("~/gust", "std_msgs/msg/Float64", "command",
+                "vertical gust velocity, m/s, positive up, at the leading edge; held, added to the turbulence "
+                "and any 1-cos gust")
+TRIGGER_GUST = Endpoint("~/trigger_gust", "std_srvs/srv/Trigger",
+                        doc="a 1-cos gust of gust_amplitude_mps, gust_gradient_m reaching the wing at the next tick")
 
-SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES)
+SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES, GUST)
 PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
-SERVICES = (RESET, PAUSE, KICK)
+SERVICES = (RESET, PAUSE, KICK, TRIGGER_GUST)
 RECORDED_TOPICS = SUBSCRIPTIONS + PUBLICATIONS
 """What a recording of a run holds: the commands and everything the node publishes."""
 
@@ -79,9 +86,9 @@ def flap_joint_names(n_flaps: int) -> list[str]:
 
 
 def input_joint_names(n_flaps: int) -> list[str]:
-    """Joint names of ~/applied_inputs: airspeed, flap_k_command.., flap_k.., kick."""
+    """Joint names of ~/applied_inputs: airspeed, flap_k_command.., flap_k.., kick, gust_velocity."""
     flaps = flap_joint_names(n_flaps)
-    return ["airspeed"] + [f"{f}_command" for f in flaps] + flaps + ["kick"]
+    return ["airspeed"] + [f"{f}_command" for f in flaps] + flaps + ["kick", GUST_JOINT]
 
 
 def fully_qualified(name: str, node_name: str = NODE_NAME, namespace: str = "/") -> str:

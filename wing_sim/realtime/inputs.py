@@ -8,7 +8,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["check_airspeed", "check_flaps", "slew", "InputCounters", "SequenceGaps"]
+__all__ = ["check_airspeed", "check_flaps", "check_gust", "slew", "InputCounters", "SequenceGaps", "MAX_GUST_MPS"]
+
+MAX_GUST_MPS = 50.0  # |w_g| accepted on ~/gust, m/s (CS-25's largest design gust is 17 m/s EAS)
 
 
 def check_airspeed(value, limits_mps) -> tuple[str | None, str]:
@@ -47,6 +49,20 @@ def check_flaps(values, n_flaps: int, limits_rad) -> tuple[str | None, str, np.n
     return None, "", clipped, bool(np.any(clipped != arr))
 
 
+def check_gust(value) -> tuple[str | None, str]:
+    """Classify a ~/gust vertical velocity (m/s): (None, '') if acceptable, else (kind, reason) with kind
+    in 'not_finite', 'out_of_range' (|w_g| > MAX_GUST_MPS)."""
+    try:
+        w = float(value)
+    except (TypeError, ValueError):
+        return "not_finite", f"gust {value!r} is not a number"
+    if not math.isfinite(w):
+        return "not_finite", f"gust is {w}"
+    if abs(w) > MAX_GUST_MPS:
+        return "out_of_range", f"gust {w} m/s is beyond +-{MAX_GUST_MPS} m/s"
+    return None, ""
+
+
 def slew(current: float, target: float, max_step: float) -> float:
     """Move `current` toward `target` by at most max_step (max_step <= 0: jump to target)."""
     if max_step <= 0.0:
@@ -65,10 +81,13 @@ class InputCounters:
     accepted_flaps: int = 0
     dropped_airspeed: int = 0      # published but never taken (sequence gaps): lost in DDS or a full queue
     dropped_flaps: int = 0
+    gust: dict = field(default_factory=lambda: {"not_finite": 0, "out_of_range": 0})
+    accepted_gust: int = 0
+    dropped_gust: int = 0
 
     @property
     def rejected(self) -> int:
-        return sum(self.airspeed.values()) + sum(self.flaps.values())
+        return sum(self.airspeed.values()) + sum(self.flaps.values()) + sum(self.gust.values())
 
     def as_values(self) -> dict:
         out = {"rejected_inputs": self.rejected}
@@ -77,6 +96,8 @@ class InputCounters:
         out.update({"saturated_flap_commands": self.flaps_saturated, "accepted_airspeed_commands": self.accepted_airspeed,
                     "accepted_flap_commands": self.accepted_flaps, "dropped_airspeed_commands": self.dropped_airspeed,
                     "dropped_flap_commands": self.dropped_flaps})
+        out.update({f"rejected_gust_{k}": v for k, v in self.gust.items()})
+        out.update({"accepted_gust_commands": self.accepted_gust, "dropped_gust_commands": self.dropped_gust})
         return out
 
 

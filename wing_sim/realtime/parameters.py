@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "validate_parameters",
-           "build_simulator", "linear_stability_speeds"]
+__all__ = ["AERO_MODELS", "TURBULENCE_MODES", "TURBULENCE_PARAMETERS", "turbulence_spec", "PARAMETER_TABLE",
+           "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "validate_parameters", "build_simulator", "linear_stability_speeds"]
 
 AERO_MODELS = ("wagner", "peters2d")
+TURBULENCE_MODES = ("off", "dryden", "von_karman")
+TURBULENCE_PARAMETERS = ("turbulence_model", "turbulence_sigma_mps", "turbulence_length_scale_m", "turbulence_seed")
 
 # name: (default, description, kind, range) ; kind in {"rebuild", "live", "startup"}.
 # "rebuild": the change rebuilds the model (state reset to rest) when it builds; otherwise refused.
@@ -36,6 +38,15 @@ PARAMETER_TABLE = {
     "rerun_exaggeration": (1.0, "rerun 3D wing: deflection and twist drawn this many times true scale", "startup",
                            (0.1, 1000.0)),
     "start_paused": (False, "start with stepping paused (resume with ~/pause false)", "startup", None),
+    "turbulence_model": ("off", "continuous vertical turbulence: off | dryden | von_karman", "live", None),
+    "turbulence_sigma_mps": (1.0, "rms vertical turbulence velocity, m/s", "live", (0.0, 20.0)),
+    "turbulence_length_scale_m": (533.4, "turbulence length scale L, m (MIL-HDBK-1797: 533.4 m above 610 m)", "live",
+                                  (1.0, 1.0e4)),
+    "turbulence_seed": (0, "seed of the turbulence noise (same seed, rate and airspeed: same series)", "live",
+                        (0, 2**31 - 1)),
+    "gust_amplitude_mps": (1.0, "U_ds of the 1-cos gust fired by ~/trigger_gust, m/s (negative: down)", "live",
+                           (-50.0, 50.0)),
+    "gust_gradient_m": (10.0, "gradient H (half length) of that gust, m (CS-25.341: 9..107 m)", "live", (0.5, 1000.0)),
     "realtime_priority": (0, "SCHED_FIFO priority of the stepping thread (1..99; 0 = normal scheduling)", "startup", (0, 99)),
 }
 PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
@@ -58,6 +69,8 @@ def validate_parameters(values: dict) -> str | None:
                 return f"{name} must be finite, got {v!r}"
             if rng is not None and not rng[0] <= v <= rng[1]:
                 return f"{name} = {v} is outside [{rng[0]}, {rng[1]}]"
+    if values["turbulence_model"] not in TURBULENCE_MODES:
+        return f"turbulence_model must be one of {TURBULENCE_MODES}, got {values['turbulence_model']!r}"
     if values["aero_model"] not in AERO_MODELS:
         return f"aero_model must be one of {AERO_MODELS}, got {values['aero_model']!r}"
     damping = values["structural_damping"]
@@ -96,6 +109,16 @@ def build_simulator(values: dict):
         bending_modes=int(values["bending_modes"]), torsion_modes=int(values["torsion_modes"]),
         nonlinear_stiffness=bool(values["nonlinear_stiffness"]), nonlinear_inertia=bool(values["nonlinear_inertia"]),
         structural_damping=None if damping == -1.0 else float(damping), dt_s=1.0 / int(values["rate_hz"]))
+
+
+def turbulence_spec(values: dict):
+    """The TurbulenceSpec of a parameter set, or None when turbulence_model is off."""
+    if values["turbulence_model"] == "off":
+        return None
+    from wing_sim.disturbances.turbulence import TurbulenceSpec
+
+    return TurbulenceSpec(str(values["turbulence_model"]), float(values["turbulence_sigma_mps"]),
+                          float(values["turbulence_length_scale_m"]), int(values["turbulence_seed"]))
 
 
 def linear_stability_speeds(model) -> tuple[float, float]:

@@ -38,14 +38,19 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
-from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
+from wing_sim.disturbances.discrete import OneMinusCosineGust
+from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
     REBUILD_PARAMETERS,
+    TURBULENCE_MODES,
+    TURBULENCE_PARAMETERS,
     build_simulator,
     linear_stability_speeds,
+    turbulence_spec,
     validate_parameters,
 )
 from wing_sim_msgs_py import conversions as cv
@@ -152,11 +157,14 @@ class WingSimNode(Node):
                                       callback_group=polled), self._on_airspeed, "dropped_airspeed", SequenceGaps()),
             (self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
                                       qos.profile(topics.CONTROL_SURFACES), callback_group=polled),
-             self._on_control_surfaces, "dropped_flaps", SequenceGaps())]
+             self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
+            (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
+                                      callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
         self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
+        self.create_service(Trigger, topics.TRIGGER_GUST.name, self._on_trigger_gust, qos_profile=service_qos)
         self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
                                  self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -179,6 +187,8 @@ class WingSimNode(Node):
                 d.additional_constraints = "two values, 0 <= min < max, m/s"
             if name == "aero_model":
                 d.additional_constraints = "one of " + ", ".join(AERO_MODELS)
+            if name == "turbulence_model":
+                d.additional_constraints = "one of " + ", ".join(TURBULENCE_MODES)
             self.declare_parameter(name, default, d)
 
     def _parameter_values(self) -> dict:
@@ -223,6 +233,8 @@ class WingSimNode(Node):
             self.get_logger().warning(f"parameter change refused: {reason}")
             return SetParametersResult(successful=False, reason=reason)
         self._values = new
+        if changed & set(TURBULENCE_PARAMETERS):   # the generator restarts from its seed at this tick
+            self._gust_input = GustInput(1.0 / new["rate_hz"], turbulence_spec(new), self._gust_input.gusts)
         if changed & {"real_time_factor", "max_catchup_ticks", "rate_hz"}:
             old = self._pacer
             self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
@@ -276,6 +288,8 @@ class WingSimNode(Node):
         self._flap_command = np.zeros(self._sim.n_flaps)
         self._kick_pending = 0.0
         self._ticks = int(self._sim.state().ticks)
+        self._gust_external = 0.0                    # the last accepted ~/gust, m/s
+        self._gust_input = GustInput(1.0 / self._values["rate_hz"], turbulence_spec(self._values))
 
     def _model_changed(self) -> None:
         s_m, _, _ = self._sim.shape(2)
@@ -333,6 +347,15 @@ class WingSimNode(Node):
         self.counters.accepted_flaps += 1
         self._flap_command = command
 
+    def _on_gust(self, msg: Float64) -> None:
+        value = cv.gust_from_msg(msg)
+        kind, reason = check_gust(value)
+        if kind is not None:
+            self._refuse("gust", kind, reason)
+            return
+        self.counters.accepted_gust += 1
+        self._gust_external = value
+
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
         self._sim.reset()
@@ -363,6 +386,18 @@ class WingSimNode(Node):
         response.success, response.message = True, f"tip-velocity kick of {self._kick_pending} m/s at the next tick"
         return response
 
+    def _on_trigger_gust(self, request, response):
+        if self._error is not None:
+            response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
+            return response
+        gust = OneMinusCosineGust(float(self._values["gust_amplitude_mps"]), float(self._values["gust_gradient_m"]),
+                                  start_s=self._sim.time_s)
+        self._gust_input.add_gust(gust)
+        response.success = True
+        response.message = (f"1-cos gust of {gust.amplitude_mps} m/s, gradient {gust.gradient_m} m, from "
+                            f"t = {gust.start_s:.3f} s")
+        return response
+
     # ------------------------------------------------------------------ stepping
     def tick(self) -> bool:
         """Advance the model by one tick (1/rate_hz s) with the current commands and publish.
@@ -379,7 +414,12 @@ class WingSimNode(Node):
         try:
             if kick:
                 sim.kick(tip_velocity_mps=kick)
-            sim.step(self._airspeed, self._flap_command)
+            gusts = self._gust_input
+            if gusts.active:                       # turbulence and 1-cos gusts on the simulator's clock
+                gusts.ticks = sim.ticks
+                sim.step(self._airspeed, self._flap_command, gusts.pair(self._airspeed, self._gust_external))
+            else:
+                sim.step(self._airspeed, self._flap_command, self._gust_external)
             step_s = time.perf_counter() - t0     # Simulator.step alone; reading the state out is publishing
             step_cpu_s = time.thread_time() - c0 if self.timing is not None else 0.0
             st = sim.state()
@@ -420,7 +460,8 @@ class WingSimNode(Node):
         pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, st.root_bending_moment_nm,
                                                               st.root_torsion_nm))
         pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
-            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick))
+            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick,
+            self._sim.gust_mps))
 
     def _enter_error(self, reason: str) -> None:
         if self._error is None:
