@@ -8,7 +8,8 @@
   compiled right-hand side, as the baseline, and the ratio;
 - start-up: numba compilation (cold cache in a fresh directory vs warm), model and tensor assembly;
 - flutter speed of hale (5+5, Wagner) to 0.01 m/s after assembly;
-- sweep throughput: a 24-point airspeed sweep of 60 s simulations on 1 and 2 processes.
+- sweep throughput: a 24-point airspeed sweep of 60 s simulations on 1 and 2 dask workers (bench/study_scaling.py
+  measures the runner itself).
 
 Writes bench/results/performance.json and .md; `--compare FILE` prints this run against an earlier one.
 Run: .venv/bin/python bench/performance.py   (about 5 min on 2 cores; --quick for a shorter run)
@@ -142,20 +143,18 @@ def flutter_cost(repeats: int = 5) -> dict:
 
 
 def sweep_throughput(points: int, duration_s: float) -> dict:
-    from wing_sim.cli.sweep import sweep_speeds
+    """The sweep through the study runner on an embedded LocalCluster of 1 and 2 workers (start-up included)."""
+    from wing_sim.studies.runner import run_study
+    from wing_sim.studies.runs import simulate_run
+    from wing_sim.studies.specs import expand_grid, simulate_base
 
-    spec = {"wing": "hale", "modes": (5, 5), "aero": "wagner", "aero_options": {}, "damping": None,
-            "nonlinear_stiffness": True, "nonlinear_inertia": True, "duration_s": duration_s, "kick": 0.5,
-            "dt_s": 1e-3, "sample_dt_s": 0.005, "substeps": 1, "max_twist_deg": 30.0, "max_deflection": 0.4,
-            "window": 0.25}
     speeds = np.linspace(30.0, 41.5, points)
+    specs = expand_grid(simulate_base("hale", duration_s=duration_s), [("airspeed_mps", speeds.tolist())])
     out = {"points": points, "duration_s": duration_s, "speeds_mps": speeds.tolist()}
     for jobs in (1, 2):
-        start = time.perf_counter()
-        results = sweep_speeds(spec, speeds, jobs=jobs)
-        wall = time.perf_counter() - start
-        out[f"jobs_{jobs}"] = {"wall_s": wall, "runs_per_s": points / wall,
-                               "simulated_s_per_wall_s": sum(r["final_time_s"] for r in results) / wall}
+        result = run_study(simulate_run, specs, workers=jobs)
+        out[f"jobs_{jobs}"] = {"wall_s": result.wall_s, "runs_per_s": points / result.wall_s,
+                               "simulated_s_per_wall_s": sum(r["final_time_s"] for r in result.records) / result.wall_s}
     return out
 
 
