@@ -65,6 +65,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
             msgs[topics.DIAGNOSTICS] = cv.diagnostics_msg(t, 0, "running", {"ticks": i, "real_time_factor": 1.0})
             msgs[topics.AIRSPEED] = cv.airspeed_msg(20.0 + i)
             msgs[topics.CONTROL_SURFACES] = cv.control_surfaces_msg([0.001 * i])
+            msgs[topics.GUST] = cv.gust_msg(0.01 * i)
         sent_ns.append(time.time_ns())
         for endpoint, msg in msgs.items():
             pubs[endpoint].publish(msg)
@@ -139,7 +140,8 @@ def test_resolve_topics_names_and_errors():
                                        "/diagnostics", "/clock"]
     assert [s.type for s in specs][:2] == ["sensor_msgs/msg/JointState"] * 2
     everything = resolve_topics(None, node_name="left_wing", namespace="/plane")
-    assert len(everything) == 10 and "/plane/left_wing/tip_state" in [s.name for s in everything]
+    assert len(everything) == 11 and "/plane/left_wing/tip_state" in [s.name for s in everything]
+    assert "/plane/left_wing/gust" in [s.name for s in everything]
     assert "/clock" in [s.name for s in everything] and "/diagnostics" in [s.name for s in everything]
     with pytest.raises(ValueError, match="topics: 'tip_stat' is not a wing_sim topic"):
         resolve_topics(["tip_stat"])

@@ -92,7 +92,8 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
         return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
     deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
     twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
-    moment = analyze(history.time_s, history.root_bending_moment_nm, window_fraction=window_fraction)
+    root = getattr(history, "root_bending_moment_nm", None)  # not in a bag's history view
+    moment = analyze(history.time_s, root, window_fraction=window_fraction) if root is not None else None
     decayed = bool(twist.decayed and deflection.decayed)
     lco = None
     if history.valid and twist.is_lco and deflection.is_lco:
@@ -106,7 +107,7 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
             "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
             "window_s": list(twist.window_s),
             "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
-                    "root_bending_moment_nm": moment.rms},
+                    "root_bending_moment_nm": moment.rms if moment is not None else None},
             "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
             "frequency_hz": twist.frequency_hz}
 
