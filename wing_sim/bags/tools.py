@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import struct
 from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
@@ -43,6 +44,21 @@ def _bag_dir(path) -> Path:
         hint = " (an interrupted recording? try `wing-sim bag recover`)" if any(path.glob("*.mcap")) else ""
         raise ValueError(f"bag: {path} has no metadata.yaml{hint}")
     return path
+
+
+@contextmanager
+def _reader(path: Path):
+    """rosbags' Reader on a bag directory; a file it cannot read (a recorder killed before it closed
+    the MCAP file, a truncated copy) becomes one ValueError that points to `wing-sim bag recover`."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.rosbag2.errors import ReaderError
+
+    try:
+        with Reader(path) as reader:
+            yield reader
+    except ReaderError as exc:
+        raise ValueError(f"bag: {path} cannot be read ({exc}); if its recording was interrupted, "
+                         f"`wing-sim bag recover {path}` rebuilds a complete bag from what it holds") from None
 
 
 def _typestore():
@@ -122,10 +138,8 @@ class BagSummary:
 
 def summarize(bag) -> BagSummary:
     """Summary of a bag from its index and one pass over the message times (payloads not decoded)."""
-    from rosbags.rosbag2 import Reader
-
     path = _bag_dir(bag)
-    with Reader(path) as reader:
+    with _reader(path) as reader:
         first: dict[str, int] = {}
         last: dict[str, int] = {}
         for conn, t_ns, _ in reader.messages():
@@ -149,11 +163,9 @@ def summarize(bag) -> BagSummary:
 
 def read_messages(bag, topic_names: Iterable[str] | None = None) -> Iterator[tuple[str, str, int, object]]:
     """(topic, type, bag time ns, message) in bag-time order, deserialized by rosbags (Jazzy types)."""
-    from rosbags.rosbag2 import Reader
-
     store = _typestore()
     wanted = None if topic_names is None else set(topic_names)
-    with Reader(_bag_dir(bag)) as reader:
+    with _reader(_bag_dir(bag)) as reader:
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         if wanted is not None and not conns and wanted:
             known = sorted({c.topic for c in reader.connections})
@@ -324,31 +336,20 @@ def _model_valid(bag) -> bool:
     return last is None or str(last).lower() != "false"
 
 
-@dataclass(frozen=True)
-class _HistoryView:
-    """What wing_sim.cli.simulate.lco_summary reads from a TimeHistory."""
-
-    time_s: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    valid: bool
-
-
 def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25) -> dict:
     """LCO analysis of the recorded tip deflection and twist, with the definitions and keys of
-    `wing-sim simulate --json` (wing_sim.cli.simulate.lco_summary, wing_sim.analysis.lco: settled final
+    `wing-sim simulate --json` (wing_sim.analysis.lco.lco_summary: settled final
     window, amplitude = half peak-to-peak, dominant FFT frequency, Poincare periodicity), plus
     "final_time_s", "topic", "samples", "resampled", "missing_samples", "valid" (last diagnostics),
     and "spectrum": {"frequency_hz", "tip_deflection_m", "tip_twist_rad"} of the window (arrays).
     """
-    from wing_sim.analysis.lco import final_window, spectrum
-    from wing_sim.cli.simulate import lco_summary
+    from wing_sim.analysis.lco import final_window, lco_summary, spectrum
 
     hist = tip_history(bag, topic, uniform=True)
     if hist.time_s.size < 16:
         raise ValueError(f"bag: {hist.topic} has {hist.time_s.size} samples; the LCO analysis needs >= 16")
     valid = _model_valid(bag)
-    result = lco_summary(_HistoryView(hist.time_s, hist.tip_deflection_m, hist.tip_twist_rad, valid), window_fraction)
+    result = lco_summary(hist.time_s, hist.tip_deflection_m, hist.tip_twist_rad, valid, window_fraction)
     win = final_window(hist.time_s, window_fraction, 10.0)
     spec_d = spectrum(hist.time_s[win], hist.tip_deflection_m[win])
     spec_t = spectrum(hist.time_s[win], hist.tip_twist_rad[win])
@@ -410,7 +411,7 @@ def to_rrd(bag, output, wing=None, exaggeration: float = 1.0, wing_rate_hz: floa
     model, p, q = _wing_from_bag(bag, wing, modal_names)
     geometry = None
     if model is not None:
-        from wing_sim.viz.rerun_stream import WingGeometry
+        from wing_sim.viz.geometry import WingGeometry
 
         geometry = WingGeometry.from_model(model, p, q)
     stream = WingStream(f"save:{output}", geometry, n_bending=p, application_id=application_id,
@@ -475,6 +476,9 @@ class RecoveryReport:
                 "bytes_recovered": self.bytes_recovered, "file_size": self.file_size, "stopped_by": self.stopped_by}
 
 
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+
+
 class _CountingFile:
     """Read-only file wrapper that knows how far the last completely parsed record reached."""
 
@@ -512,6 +516,10 @@ def recover_bag(path, output=None) -> RecoveryReport:
     out = Path(output) if output is not None else bag_dir.with_name(bag_dir.name + "_recovered")
     if out.exists():
         raise ValueError(f"output: {out} exists already")
+    with src_file.open("rb") as fh:
+        if fh.read(len(_MCAP_MAGIC)) != _MCAP_MAGIC:
+            raise ValueError(f"bag: {src_file} is not an MCAP file (it does not start with the MCAP magic); "
+                             "nothing to recover")
     store = _typestore()
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
@@ -544,4 +552,10 @@ def recover_bag(path, output=None) -> RecoveryReport:
         except (McapError, EOFError, ValueError, KeyError, OSError, struct.error) as exc:  # struct: a record cut short
             stopped_by = f"{type(exc).__name__}: {exc}"
         writer.set_custom_data("wing_sim.recovered_from", str(src_file))
+    if not counts:
+        import shutil
+
+        shutil.rmtree(out, ignore_errors=True)
+        raise ValueError(f"bag: no complete message in {src_file}; nothing recovered"
+                         + (f" (reading stopped at: {stopped_by})" if stopped_by else ""))
     return RecoveryReport(str(src_file), str(out), counts, good, src_file.stat().st_size, stopped_by)

@@ -7,6 +7,8 @@ import sys
 
 import numpy as np
 
+from wing_sim.dynamics.aeroelastic import AERO_MODELS
+
 __all__ = ["add_model_arguments", "add_marching_arguments", "marching_limits", "model_from_args", "aero_options",
            "print_json", "parse_range", "check_writable", "progress", "check_model_options", "warn_if_heavy",
            "many_modes", "seconds_per_tick", "MAX_MODES", "add_study_arguments", "model_spec_from_args", "vary_axes",
@@ -22,7 +24,7 @@ def add_model_arguments(parser: argparse.ArgumentParser, aero: bool = True) -> N
     parser.add_argument("--damping", type=float, default=None,
                         help="modal structural damping ratio in [0, 1) of every mode (default: the wing file's)")
     if aero:
-        parser.add_argument("--aero", default="wagner", choices=("wagner", "peters2d", "peters3d"),
+        parser.add_argument("--aero", default="wagner", choices=tuple(AERO_MODELS),
                             help="unsteady aerodynamics: wagner (Jones' 2-state Wagner strips, default), peters2d "
                                  "(Peters finite-state inflow per spanwise element: --states, --elements), peters3d "
                                  "(Peters-He 3D inflow: --harmonics, --radial)")
@@ -191,11 +193,13 @@ def parse_range(text: str) -> np.ndarray:
         raise ValueError(f"--speeds: expected START:STOP:STEP with STOP > START and STEP > 0, or a,b,c; got {text!r}") from None
 
 
-def add_study_arguments(parser: argparse.ArgumentParser, what: str) -> None:
-    """Options of the commands that run many independent runs (wing_sim.studies): where and what out."""
-    parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
-                        help=f"{what} over a wing-file key or model option, N values from START to STOP "
-                        "(or KEY=a,b,c); repeat for a grid")
+def add_study_arguments(parser: argparse.ArgumentParser, what: str | None) -> None:
+    """Options of the commands that run many independent runs (wing_sim.studies): where and what out;
+    --vary too unless `what` is None."""
+    if what is not None:
+        parser.add_argument("--vary", action="append", default=[], metavar="KEY=START:STOP:N",
+                            help=f"{what} over a wing-file key or model option, N values from START to STOP "
+                            "(or KEY=a,b,c); repeat for a grid")
     parser.add_argument("--jobs", type=int, default=None, help="worker processes of the embedded dask LocalCluster, "
                         ">= 1 (default: all cores)")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
