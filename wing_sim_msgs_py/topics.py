@@ -11,8 +11,9 @@ from dataclasses import dataclass
 __all__ = [
     "NODE_NAME", "FRAME_ROOT", "TIP_JOINTS", "GUST_JOINT", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
-    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "GUST", "TRIGGER_GUST",
-    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS",
+    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "RECORDER_PROGRESS",
+    "GUST", "TRIGGER_GUST",
+    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS", "PER_TICK_TOPICS",
     "modal_joint_names", "input_joint_names", "flap_joint_names", "fully_qualified", "resolved_names",
 ]
 
@@ -67,12 +68,18 @@ GUST = Endpoint("~/gust", "std_msgs/msg/Float64", "command",
                 "and any 1-cos gust")
 TRIGGER_GUST = Endpoint("~/trigger_gust", "std_srvs/srv/Trigger",
                         doc="a 1-cos gust of gust_amplitude_mps, gust_gradient_m reaching the wing at the next tick")
+RECORDER_PROGRESS = Endpoint("~/recorder_progress", "sensor_msgs/msg/TimeReference", "progress",
+                             "published by each wing_sim_recorder: time_ref = simulated time up to which every "
+                             "per-tick topic is written to its bag, source = the recorder's node name; "
+                             "header.frame_id 'waiting' before anything is written (the node's backpressure)")
 
 SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES, GUST)
 PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
 SERVICES = (RESET, PAUSE, KICK, TRIGGER_GUST)
 RECORDED_TOPICS = SUBSCRIPTIONS + PUBLICATIONS
 """What a recording of a run holds: the commands and everything the node publishes."""
+PER_TICK_TOPICS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, APPLIED_INPUTS, CLOCK)
+"""Topics published on every (state_decimation-th) tick: what a recorder's progress report covers."""
 
 
 def modal_joint_names(n_bending: int, n_torsion: int) -> list[str]:

@@ -40,6 +40,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
@@ -165,6 +166,9 @@ class WingSimNode(Node):
              self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
             (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
                                       callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
+        self._recorders = RecorderProgress()
+        self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
@@ -366,6 +370,17 @@ class WingSimNode(Node):
             return
         self.counters.accepted_gust += 1
         self._gust_external = value
+    def _on_recorder_progress(self, msg) -> None:
+        report = cv.recorder_progress_from_msg(msg)
+        written = None if report.written_time_s is None else round(report.written_time_s * self._values["rate_hz"])
+        self._recorders.report(report.source, written, time.monotonic(), self._ticks)
+
+    def _ticks_allowed(self, n: int, now: float) -> int:
+        """At most n ticks; when free running, no more than the recorders' window allows."""
+        if not self._pacer.free_running:
+            return n
+        room = self._recorders.allowed(self._ticks, now)
+        return n if room is None else min(n, room)
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
@@ -505,6 +520,8 @@ class WingSimNode(Node):
             "step_time_us_p50": p50, "step_time_us_p99": p99, "step_time_us_max": pmax,
             "lag_ms_p50": l50, "lag_ms_p99": l99, "lag_ms_max": lmax,
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
+            "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
+            "stale_recorders": self._recorders.stale_recorders,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
@@ -653,11 +670,13 @@ class WingSimNode(Node):
                     self.refused = self.duplicate
                     break
                 wake = self._next_wake_s(now, next_diag)
+                if wake == float("inf") and self._ticks_allowed(1, now) == 0:
+                    wake = now + 0.001           # held by a recorder (backpressure): wait for its progress
                 executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
-                    n = self._pacer.due(now, self._ticks)
+                    n = self._ticks_allowed(self._pacer.due(now, self._ticks), now)
                     for k in range(n):
                         if k:
                             self.take_commands()      # catching up: commands are still served every tick
