@@ -120,17 +120,17 @@ def wing_shape(m, time_s, s_m, v_m, line_width_m: float = 0.05, rgba=(0.1, 0.4, 
 
 
 def applied_inputs(m, time_s, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad, flap_rate_rad_s,
-                   kick_mps=0.0):
-    """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick (topics.input_joint_names).
-    position: m/s, rad, rad, m/s; velocity: m/s^2, 0, rad/s, 0; effort zeros."""
+                   kick_mps=0.0, gust_mps=0.0):
+    """~/applied_inputs: joints airspeed, flap_k_command, flap_k, kick, gust_velocity (topics.input_joint_names).
+    position: m/s, rad, rad, m/s, m/s; velocity: m/s^2, 0, rad/s, 0, 0; effort zeros."""
     cmd = np.asarray(flap_command_rad, float).ravel()
     n = cmd.size
     flap = np.asarray(flap_rad, float).ravel()
     rate = np.asarray(flap_rate_rad_s, float).ravel()
     if flap.size != n or rate.size != n:
         raise ValueError(f"flap_rad and flap_rate_rad_s must have {n} entries like flap_command_rad")
-    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps]])
-    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0]])
+    position = np.concatenate([[airspeed_mps], cmd, flap, [kick_mps, gust_mps]])
+    velocity = np.concatenate([[airspeed_rate_mps2], np.zeros(n), rate, [0.0, 0.0]])
     return joint_state(m, time_s, topics.input_joint_names(n), position, velocity)
 
 

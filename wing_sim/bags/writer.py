@@ -215,7 +215,7 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         write(names[topics.ROOT_LOADS], topics.ROOT_LOADS.type, t_ns, layouts.root_loads(
             m, stamp, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm))
         write(names[topics.APPLIED_INPUTS], topics.APPLIED_INPUTS.type, t_ns, layouts.applied_inputs(
-            m, stamp, airspeed, rate, command, st.flap_rad, st.flap_rate_rad_s, kick))
+            m, stamp, airspeed, rate, command, st.flap_rad, st.flap_rate_rad_s, kick, sim.gust_mps))
         if shape_every and st.ticks % shape_every == 0:
             s_m, v_m, _ = sim.shape(int(shape_points))
             write(names[topics.WING_SHAPE], topics.WING_SHAPE.type, t_ns, layouts.wing_shape(m, stamp, s_m, v_m))
