@@ -91,6 +91,11 @@ end = time.monotonic() + 120
 while latest[0] < float(sys.argv[1]) and time.monotonic() < end:   # simulated seconds
     rclpy.spin_once(n, timeout_sec=0.05)
 call(pause, SetBool.Request(data=True))
+from wing_sim.ros.demo import _TailWatch      # wait until the recorder has written the node's last tick
+from rclpy.executors import SingleThreadedExecutor
+ex = SingleThreadedExecutor()
+ex.add_node(n)
+assert _TailWatch(n, topics.fully_qualified).wait(ex, 60.0), 'recorder did not catch up'
 print('paused', flush=True)
 """
 
@@ -134,7 +139,9 @@ def test_simulate_bag_equals_node_and_recorder(tmp_path, spawn_python):
         for a, b in zip(ours, theirs):
             _same(a, b, name)
     first = next(msg for _, _, _, msg in read_messages(node_bag, [topics.fully_qualified(topics.APPLIED_INPUTS)]))
-    assert list(first.position)[-1] == 0.5          # the kick went into the first tick on both sides
+    from wing_sim_msgs_py import conversions as cv
+
+    assert cv.applied_inputs_from_msg(first).kick_mps == 0.5     # the kick went into the first tick on both sides
     print(f"simulate --bag vs node + recorder: {n_ticks} ticks, {len(compared)} topics equal to 1e-12; "
           f"node bag topics {sorted(node_summary)}; model bag topics {sorted(model_summary)}")
 

@@ -64,6 +64,45 @@ def kick_times(first_s: float, every_s: float, until_s: float) -> list[float]:
     return [float(t) for t in np.arange(first_s, until_s, every_s)]
 
 
+class _TailWatch:
+    """Before the recorder is stopped: the node's final simulated time (its first /diagnostics status
+    saying paused) and the recorder's progress reports. The last messages of a fast run can still be
+    on their way (a reliable DDS writer repairs lost samples on its heartbeat, seconds later); the
+    recorder is stopped only once it reports every per-tick topic written up to the final time."""
+
+    def __init__(self, node, fq):
+        from diagnostic_msgs.msg import DiagnosticArray
+        from sensor_msgs.msg import TimeReference
+
+        from wing_sim_msgs_py import conversions as cv
+        from wing_sim_msgs_py import qos, topics
+
+        self.final_s = None
+        self.written_s = None
+
+        def on_diag(msg):
+            for rec in cv.diagnostics_from_msg(msg):
+                if rec.values.get("paused") == "true" and "sim_time_s" in rec.values:
+                    self.final_s = rec.number("sim_time_s")
+
+        def on_progress(msg):
+            self.written_s = cv.recorder_progress_from_msg(msg).written_time_s
+
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, on_diag, qos.profile(topics.DIAGNOSTICS))
+        node.create_subscription(TimeReference, fq(topics.RECORDER_PROGRESS), on_progress, qos.profile(topics.RECORDER_PROGRESS))
+
+    def wait(self, executor, timeout_s: float) -> bool:
+        """Spin until the recorder has written up to the node's final time (True) or timeout_s (False).
+        Call after the pause request has been answered: only statuses from then on count."""
+        self.final_s = None
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+            if self.final_s is not None and self.written_s is not None and self.written_s >= self.final_s - 1e-9:
+                return True
+        return False
+
+
 def _take_all(subscription) -> None:
     """Make each callback of `subscription` also take every message already waiting (one executor
     pass per message cannot keep up with a free-running node)."""
@@ -158,6 +197,7 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
             latest["airspeed"] = a.airspeed_mps
 
     _take_all(driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording")))
+    tail = _TailWatch(driver, fq)
     _take_all(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
@@ -215,6 +255,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+        if record:
+            result["recorder_caught_up"] = tail.wait(executor, 30.0)
         result["wall_time_s"] = round(wall, 2)
     finally:
         codes = {name: _stop(procs.get(name), name) for name in ("recorder", "node")}
