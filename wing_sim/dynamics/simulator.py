@@ -236,21 +236,29 @@ class Simulator:
             raise ValueError(f"flap_command_rad: must be finite, got {cmd.tolist()}")
         self._command[:] = cmd
 
-    def _gust_profile(self, gust_mps, substeps: int) -> np.ndarray:
-        """w_g (m/s) at the 3 * substeps RK4 input points of a tick: gust_mps is one value held over the
-        tick or (value at its start, value at its end), linearly interpolated."""
-        try:
-            w = np.asarray(gust_mps, dtype=float).reshape(-1)
-        except (TypeError, ValueError):
-            raise ValueError(f"gust_mps: expected a number or (start, end) in m/s, got {gust_mps!r}") from None
-        if w.size not in (1, 2) or not np.isfinite(w).all():
-            raise ValueError(f"gust_mps: expected one finite value or (start, end) in m/s, got {gust_mps!r}")
+    def _gust_ends(self, gust_mps) -> tuple[float, float]:
+        """(w_g at the tick's start, at its end), m/s, from one value held over the tick or a (start, end) pair."""
+        if isinstance(gust_mps, (float, int)) and not isinstance(gust_mps, bool):
+            w0 = w1 = float(gust_mps)
+        else:
+            try:
+                w = np.asarray(gust_mps, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                raise ValueError(f"gust_mps: expected a number or (start, end) in m/s, got {gust_mps!r}") from None
+            if w.size not in (1, 2):
+                raise ValueError(f"gust_mps: expected one value or (start, end) in m/s, got {gust_mps!r}")
+            w0, w1 = float(w[0]), float(w[-1])
+        if not (math.isfinite(w0) and math.isfinite(w1)):
+            raise ValueError(f"gust_mps: must be finite, got {gust_mps!r}")
+        return w0, w1
+
+    def _fractions_of(self, substeps: int) -> np.ndarray:
+        """The 3 * substeps RK4 input points of a tick (start, middle, end of each sub-step), in units of dt_s."""
         fractions = self._fractions.get(substeps)
         if fractions is None:
             j = np.arange(substeps)
             fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
-        w0, w1 = float(w[0]), float(w[-1])
-        return w0 + (w1 - w0) * fractions
+        return fractions
 
     def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None, gust_mps=0.0) -> bool:
         """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators)
@@ -261,7 +269,7 @@ class Simulator:
         or non-finite flap array, non-finite gust) raises ValueError before anything changes. No-op while invalid.
         """
         self._check_command(airspeed_mps, flap_command_rad)
-        gust = self._gust_profile(gust_mps, self.stability.substeps)
+        w0, w1 = self._gust_ends(gust_mps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
@@ -283,10 +291,13 @@ class Simulator:
                 inputs[3 * j + 2] = self.inputs()
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
-        if gust.size != 3 * k:  # the sub-step count was re-sized for this airspeed
-            gust = self._gust_profile(gust_mps, k)
-        inputs[:, self._gust_index] = gust
-        self.gust_mps = float(gust[-1])
+        column = inputs[:, self._gust_index]
+        if w0 == w1:
+            column[:] = w0
+        else:  # linear within the tick, at the sub-step points
+            np.multiply(self._fractions_of(k), w1 - w0, out=column)
+            column += w0
+        self.gust_mps = w1
         self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
         return self._check_validity()
@@ -314,7 +325,7 @@ class Simulator:
                 if not self.step(airspeed_mps, flap_command_rad, gust_mps):
                     return False
             return True
-        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
+        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
         if not self.valid or n_ticks < 1:
             return self.valid
         U = float(airspeed_mps)
@@ -334,7 +345,7 @@ class Simulator:
         outside the validity range (where the simulator is then held, like `step`).
         """
         U = float(airspeed_mps)
-        self._u[self._gust_index] = self._gust_profile(gust_mps, 1)[0]
+        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
@@ -363,9 +374,8 @@ class Simulator:
         k = self.stability.substeps
         n_samples = (gust.size - 1) // every
         out = np.empty((n_samples, self.n_states))
-        self._gust_profile(0.0, k)
         self.kernel.record_gust(self.x, U, self.inputs(), self._gust_index, gust[:n_samples * every + 1],
-                               self._fractions[k], self.dt_s, k, every, out)
+                                self._fractions_of(k), self.dt_s, k, every, out)
         self.gust_mps = float(gust[n_samples * every])
         return self._keep_valid(out, every)
 
