@@ -65,6 +65,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
             msgs[topics.DIAGNOSTICS] = cv.diagnostics_msg(t, 0, "running", {"ticks": i, "real_time_factor": 1.0})
             msgs[topics.AIRSPEED] = cv.airspeed_msg(20.0 + i)
             msgs[topics.CONTROL_SURFACES] = cv.control_surfaces_msg([0.001 * i])
+            msgs[topics.GUST] = cv.gust_msg(0.01 * i)
         sent_ns.append(time.time_ns())
         for endpoint, msg in msgs.items():
             pubs[endpoint].publish(msg)
@@ -139,7 +140,8 @@ def test_resolve_topics_names_and_errors():
                                        "/diagnostics", "/clock"]
     assert [s.type for s in specs][:2] == ["sensor_msgs/msg/JointState"] * 2
     everything = resolve_topics(None, node_name="left_wing", namespace="/plane")
-    assert len(everything) == 10 and "/plane/left_wing/tip_state" in [s.name for s in everything]
+    assert len(everything) == 11 and "/plane/left_wing/tip_state" in [s.name for s in everything]
+    assert "/plane/left_wing/gust" in [s.name for s in everything]
     assert "/clock" in [s.name for s in everything] and "/diagnostics" in [s.name for s in everything]
     with pytest.raises(ValueError, match="topics: 'tip_stat' is not a wing_sim topic"):
         resolve_topics(["tip_stat"])
@@ -348,3 +350,47 @@ def test_sigkill_loses_at_most_the_open_chunk_and_recovery_restores_the_rest(tmp
 
 if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
     publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+
+
+def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
+    """The recorder falls behind on purpose at real time: SIGSTOPped three times for 5 s while 20 000
+    ticks go out at 1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
+    state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
+    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000 in one 6 s stop
+    (and nothing in another run under load average 15); with three 5 s stops tip_state lost 669 of
+    20 000 and /clock 2543. Per topic, the
+    losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
+    the publisher counted as published minus what the bag holds."""
+    from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
+    from wing_sim.bags.tools import bag_custom_data
+
+    n = 20_000
+    bag = tmp_path / "run"
+    recorder = _start_recorder(spawn_python, bag)
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
+    time.sleep(1.5)
+    for _ in range(3):      # three stops: on a loaded machine one can pass without a loss
+        recorder.send_signal(signal.SIGSTOP)
+        time.sleep(5.0)
+        recorder.send_signal(signal.SIGCONT)
+        time.sleep(1.0)
+    sent = _wait_file(tmp_path / "times.json", publisher, 120.0)
+    time.sleep(1.0)
+    recorder.send_signal(signal.SIGINT)
+    assert recorder.wait(20) == 0, recorder.read_output()
+
+    recorded = {topic: len(v) for topic, v in _rosbags_messages(bag).items()}
+    published = {("/wing_sim/" + k[2:] if k.startswith("~/") else k): v for k, v in sent["counts"].items()}
+    lost = losses_from_custom_data(bag_custom_data(bag))
+    assert lost is not None
+    report = {t: (published[t], recorded.get(t, 0), lost.get(t, 0)) for t in published}
+    print("published, recorded, counted lost per topic:", report)
+    for topic, (pub, rec, counted) in report.items():
+        assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
+    assert sum(lost.values()) > 0                      # the stop did make it lose messages
+    assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
+    gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
+    assert gaps["/clock"].missing == lost["/clock"]    # the stamps tell the same story
+    assert gaps["/wing_sim/tip_state"].missing == lost["/wing_sim/tip_state"]
+    _, err = recorder.read_output()
+    assert f"{sum(lost.values())} lost before the recorder" in err

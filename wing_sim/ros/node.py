@@ -38,15 +38,21 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from wing_sim.disturbances.discrete import OneMinusCosineGust
+from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
-from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
+from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
     REBUILD_PARAMETERS,
+    TURBULENCE_MODES,
+    TURBULENCE_PARAMETERS,
     build_simulator,
     linear_stability_speeds,
+    turbulence_spec,
     validate_parameters,
 )
 from wing_sim_msgs_py import conversions as cv
@@ -157,11 +163,17 @@ class WingSimNode(Node):
                                       callback_group=polled), self._on_airspeed, "dropped_airspeed", SequenceGaps()),
             (self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
                                       qos.profile(topics.CONTROL_SURFACES), callback_group=polled),
-             self._on_control_surfaces, "dropped_flaps", SequenceGaps())]
+             self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
+            (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
+                                      callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
+        self._recorders = RecorderProgress()
+        self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
         self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
+        self.create_service(Trigger, topics.TRIGGER_GUST.name, self._on_trigger_gust, qos_profile=service_qos)
         self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
                                  self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -184,6 +196,8 @@ class WingSimNode(Node):
                 d.additional_constraints = "two values, 0 <= min < max, m/s"
             if name == "aero_model":
                 d.additional_constraints = "one of " + ", ".join(AERO_MODELS)
+            if name == "turbulence_model":
+                d.additional_constraints = "one of " + ", ".join(TURBULENCE_MODES)
             self.declare_parameter(name, default, d)
 
     def _parameter_values(self) -> dict:
@@ -229,6 +243,8 @@ class WingSimNode(Node):
             self.get_logger().warning(f"parameter change refused: {reason}")
             return SetParametersResult(successful=False, reason=reason)
         self._values = new
+        if changed & set(TURBULENCE_PARAMETERS):   # the generator restarts from its seed at this tick
+            self._gust_input = GustInput(1.0 / new["rate_hz"], turbulence_spec(new), self._gust_input.gusts)
         if changed & {"real_time_factor", "max_catchup_ticks", "rate_hz"}:
             old = self._pacer
             self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
@@ -282,6 +298,8 @@ class WingSimNode(Node):
         self._flap_command = np.zeros(self._sim.n_flaps)
         self._kick_pending = 0.0
         self._ticks = int(self._sim.state().ticks)
+        self._gust_external = 0.0                    # the last accepted ~/gust, m/s
+        self._gust_input = GustInput(1.0 / self._values["rate_hz"], turbulence_spec(self._values))
 
     def _model_changed(self) -> None:
         s_m, _, _ = self._sim.shape(2)
@@ -344,6 +362,26 @@ class WingSimNode(Node):
         self.counters.accepted_flaps += 1
         self._flap_command = command
 
+    def _on_gust(self, msg: Float64) -> None:
+        value = cv.gust_from_msg(msg)
+        kind, reason = check_gust(value)
+        if kind is not None:
+            self._refuse("gust", kind, reason)
+            return
+        self.counters.accepted_gust += 1
+        self._gust_external = value
+    def _on_recorder_progress(self, msg) -> None:
+        report = cv.recorder_progress_from_msg(msg)
+        written = None if report.written_time_s is None else round(report.written_time_s * self._values["rate_hz"])
+        self._recorders.report(report.source, written, time.monotonic(), self._ticks)
+
+    def _ticks_allowed(self, n: int, now: float) -> int:
+        """At most n ticks; when free running, no more than the recorders' window allows."""
+        if not self._pacer.free_running:
+            return n
+        room = self._recorders.allowed(self._ticks, now)
+        return n if room is None else min(n, room)
+
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
         self._sim.reset()
@@ -375,6 +413,18 @@ class WingSimNode(Node):
         response.message = f"tip-velocity kick of {self._kick_pending} m/s at the next tick; {self._airspeed_status()}"
         return response
 
+    def _on_trigger_gust(self, request, response):
+        if self._error is not None:
+            response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
+            return response
+        gust = OneMinusCosineGust(float(self._values["gust_amplitude_mps"]), float(self._values["gust_gradient_m"]),
+                                  start_s=self._sim.time_s)
+        self._gust_input.add_gust(gust)
+        response.success = True
+        response.message = (f"1-cos gust of {gust.amplitude_mps} m/s, gradient {gust.gradient_m} m, from "
+                            f"t = {gust.start_s:.3f} s")
+        return response
+
     def _airspeed_status(self) -> str:
         """The airspeed now, and whether (and how long) it is still slewing toward the command."""
         now, target, rate = self._airspeed, self._airspeed_target, self._values["airspeed_slew_rate"]
@@ -399,7 +449,12 @@ class WingSimNode(Node):
         try:
             if kick:
                 sim.kick(tip_velocity_mps=kick)
-            sim.step(self._airspeed, self._flap_command)
+            gusts = self._gust_input
+            if gusts.active:                       # turbulence and 1-cos gusts on the simulator's clock
+                gusts.ticks = sim.ticks
+                sim.step(self._airspeed, self._flap_command, gusts.pair(self._airspeed, self._gust_external))
+            else:
+                sim.step(self._airspeed, self._flap_command, self._gust_external)
             step_s = time.perf_counter() - t0     # Simulator.step alone; reading the state out is publishing
             step_cpu_s = time.thread_time() - c0 if self.timing is not None else 0.0
             st = sim.state()
@@ -440,7 +495,8 @@ class WingSimNode(Node):
         pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, st.root_bending_moment_nm,
                                                               st.root_torsion_nm))
         pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
-            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick))
+            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick,
+            self._sim.gust_mps))
 
     def _enter_error(self, reason: str) -> None:
         if self._error is None:
@@ -464,6 +520,8 @@ class WingSimNode(Node):
             "step_time_us_p50": p50, "step_time_us_p99": p99, "step_time_us_max": pmax,
             "lag_ms_p50": l50, "lag_ms_p99": l99, "lag_ms_max": lmax,
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
+            "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
+            "stale_recorders": self._recorders.stale_recorders,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
@@ -612,11 +670,13 @@ class WingSimNode(Node):
                     self.refused = self.duplicate
                     break
                 wake = self._next_wake_s(now, next_diag)
+                if wake == float("inf") and self._ticks_allowed(1, now) == 0:
+                    wake = now + 0.001           # held by a recorder (backpressure): wait for its progress
                 executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
-                    n = self._pacer.due(now, self._ticks)
+                    n = self._ticks_allowed(self._pacer.due(now, self._ticks), now)
                     for k in range(n):
                         if k:
                             self.take_commands()      # catching up: commands are still served every tick
