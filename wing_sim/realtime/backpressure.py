@@ -42,7 +42,7 @@ class RecorderProgress:
         self.stale_s = float(stale_s)
         self._sources: dict[str, _Source] = {}
         self.stale_recorders = 0
-        self.waits = 0            # times the node found itself window_ticks ahead and waited
+        self.waits = 0            # calls of `allowed` that found no room (loop passes held by a recorder)
 
     def report(self, source: str, written_tick: int | None, now_s: float, node_tick: int) -> None:
         """A report of `source` at wall time now_s: every per-tick topic written up to tick
