@@ -221,6 +221,12 @@ def test_analyze_finds_the_published_limit_cycle(bag, tmp_path, capsys):
     assert lco["frequency_hz"] == pytest.approx(FREQ_HZ, abs=0.01)
     assert result["samples"] == N_TICKS and result["missing_samples"] == 0 and result["valid"] is True
     assert result["final_time_s"] == pytest.approx((N_TICKS - 1) / RATE_HZ)
+    # gust-response figures over the record: peaks and RMS of the published series (root moment 1000 d N m)
+    gust = result["gust_response"]
+    assert gust["peaks"]["tip_deflection_m"]["max"] == pytest.approx(AMP_M, rel=4e-4)
+    assert gust["rms"]["tip_deflection_m"] == pytest.approx(AMP_M / math.sqrt(2), rel=0.02)
+    assert gust["peaks"]["root_bending_moment_nm"]["min"] == pytest.approx(-1000.0 * AMP_M, rel=4e-4)
+    assert gust["peaks"]["gust_velocity_mps"]["max"] == 0.0 and gust["rms"]["gust_velocity_mps"] == 0.0
     spectrum = np.loadtxt(spec_file, delimiter=",", skiprows=1)
     peak = spectrum[np.argmax(spectrum[:, 1])]
     assert peak[0] == pytest.approx(FREQ_HZ, abs=0.05)

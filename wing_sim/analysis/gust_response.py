@@ -24,7 +24,7 @@ from wing_sim.disturbances.turbulence import TurbulenceSpec, shaping_filter
 from wing_sim.structure.beam_modes import bending_shapes
 
 __all__ = ["GUST_OUTPUTS", "gust_output_matrix", "frequency_response", "psd_rms", "lyapunov_rms", "GustRMS",
-           "response_peaks"]
+           "response_peaks", "series_peaks"]
 
 GUST_OUTPUTS = ("tip_deflection_m", "tip_twist_rad", "root_bending_moment_nm")
 
@@ -106,15 +106,17 @@ def lyapunov_rms(model, airspeed_mps: float, spec: TurbulenceSpec) -> dict:
     return {name: float(np.sqrt(v)) for name, v in zip(GUST_OUTPUTS, var)}
 
 
+def series_peaks(time_s, values) -> dict:
+    """{max, t_max_s, min, t_min_s} of one sampled series (units of the series, s)."""
+    t, y = np.asarray(time_s, dtype=float), np.asarray(values, dtype=float)
+    return {"max": float(y.max()), "t_max_s": float(t[np.argmax(y)]),
+            "min": float(y.min()), "t_min_s": float(t[np.argmin(y)])}
+
+
 def response_peaks(history) -> dict:
     """{output: {max, t_max_s, min, t_min_s}} of GUST_OUTPUTS over a whole TimeHistory (SI units)."""
-    t = history.time_s
     out = {}
     for name in GUST_OUTPUTS:
         y = getattr(history, name)
-        if y is None or y.size == 0:
-            out[name] = None
-            continue
-        out[name] = {"max": float(y.max()), "t_max_s": float(t[np.argmax(y)]),
-                     "min": float(y.min()), "t_min_s": float(t[np.argmin(y)])}
+        out[name] = None if y is None or y.size == 0 else series_peaks(history.time_s, y)
     return out

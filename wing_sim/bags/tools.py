@@ -363,11 +363,32 @@ def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25, in
     win = final_window(hist.time_s, window_fraction, 10.0)
     spec_d = spectrum(hist.time_s[win], hist.tip_deflection_m[win])
     spec_t = spectrum(hist.time_s[win], hist.tip_twist_rad[win])
+    result["gust_response"] = gust_response(bag, hist)
     result.update({"final_time_s": float(hist.time_s[-1]), "topic": hist.topic, "samples": int(hist.time_s.size),
                    "resampled": hist.resampled, "missing_samples": hist.missing_samples, "valid": valid,
                    "spectrum": {"frequency_hz": spec_d.frequency_hz, "tip_deflection_m": spec_d.amplitude,
                                 "tip_twist_rad": spec_t.amplitude}})
     return result
+
+
+def gust_response(bag, hist: TipHistory) -> dict:
+    """Gust-response figures of a recorded run over its whole (last) record: peaks {max, t_max_s, min,
+    t_min_s} and RMS of tip deflection (m), tip twist (rad) and root bending moment (N m, ~/root_loads),
+    and of the applied vertical gust velocity (m/s, ~/applied_inputs' gust_velocity; None when absent)."""
+    from wing_sim.analysis.gust_response import series_peaks
+    from wing_sim_msgs_py import conversions as cv
+
+    series = {"tip_deflection_m": (hist.time_s, hist.tip_deflection_m), "tip_twist_rad": (hist.time_s, hist.tip_twist_rad)}
+    for endpoint, name, read in ((topics.ROOT_LOADS, "root_bending_moment_nm",
+                                  lambda m: (lambda r: (r.time_s, r.root_bending_moment_nm))(cv.root_loads_from_msg(m))),
+                                 (topics.APPLIED_INPUTS, "gust_velocity_mps",
+                                  lambda m: (lambda r: (r.time_s, r.gust_mps))(cv.applied_inputs_from_msg(m)))):
+        topic = find_topic(bag, endpoint)
+        rows = np.array([read(msg) for _, _, _, msg in read_messages(bag, [topic])]) if topic else np.zeros((0, 2))
+        rows = rows[rows[:, 0] >= hist.time_s[0]] if rows.size else rows  # the last run, as the tip history
+        series[name] = (rows[:, 0], rows[:, 1]) if rows.shape[0] else None
+    return {"peaks": {k: None if v is None else series_peaks(*v) for k, v in series.items()},
+            "rms": {k: None if v is None else float(np.sqrt(np.mean(v[1] ** 2))) for k, v in series.items()}}
 
 
 # ----------------------------------------------------------------------------- rerun
