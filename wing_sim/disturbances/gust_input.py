@@ -59,7 +59,10 @@ class GustInput:
     def pair(self, airspeed_mps: float, external_mps: float = 0.0) -> tuple[float, float]:
         """(w_g at the current tick, at the next one) in m/s for a tick at airspeed U; advances one tick."""
         t0 = self.ticks * self.dt_s
-        w0, w1 = (float(v) + external_mps for v in self._discrete(np.array([t0, t0 + self.dt_s]), airspeed_mps))
+        w0 = w1 = float(external_mps)
+        if self.gusts:
+            d0, d1 = self._discrete(np.array([t0, t0 + self.dt_s]), airspeed_mps)
+            w0, w1 = w0 + float(d0), w1 + float(d1)
         generator = self._turbulence(airspeed_mps)
         if generator is not None:
             w0 += generator.value

@@ -201,6 +201,7 @@ class TurbulenceGenerator:
         lam, vec = np.linalg.eigh(0.5 * (p0 + p0.T))
         self.x = (vec * np.sqrt(np.clip(lam, 0.0, None))) @ self._rng.standard_normal(p0.shape[0])
         self.ticks = 0
+        self._one = (np.empty((1, p0.shape[0])), np.empty(1))  # advance()'s noise row and output
         self.airspeed_mps = math.nan
         self.set_airspeed(airspeed_mps)
 
@@ -219,8 +220,12 @@ class TurbulenceGenerator:
         return float(self._c @ self.x)
 
     def advance(self) -> float:
-        """One tick on; returns w_g (m/s) there."""
-        return float(self.block(1)[0])
+        """One tick on; returns w_g (m/s) there (the arithmetic of `block`, with preallocated buffers)."""
+        noise, out = self._one
+        self._rng.standard_normal(out=noise)
+        _filter_block(self._phi, self._gd, self._c, self.x, noise, out)
+        self.ticks += 1
+        return float(out[0])
 
     def block(self, n_ticks: int) -> np.ndarray:
         """w_g (m/s) at the next n_ticks ticks (advances the generator by n_ticks)."""

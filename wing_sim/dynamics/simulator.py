@@ -240,6 +240,8 @@ class Simulator:
         """(w_g at the tick's start, at its end), m/s, from one value held over the tick or a (start, end) pair."""
         if isinstance(gust_mps, (float, int)) and not isinstance(gust_mps, bool):
             w0 = w1 = float(gust_mps)
+        elif type(gust_mps) is tuple and len(gust_mps) == 2 and all(type(v) is float for v in gust_mps):
+            w0, w1 = gust_mps
         else:
             try:
                 w = np.asarray(gust_mps, dtype=float).reshape(-1)
