@@ -31,6 +31,7 @@ setup(
         "mcap",
         "mcap-ros2-support",
         "numba",
+        "control",  # python-control: LQG design and margins (wing_sim.control); scipy solvers without slycot
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a
     # sourced ROS install under colcon, so they are an extra rather than a hard requirement.

@@ -19,21 +19,10 @@ def add_arguments(parser) -> None:
 
 
 def with_actuators(system, flaps):
-    """Append beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t (zeta = 0.7) for each flap."""
-    A, B, C = system.A, system.B, system.C
-    n, F = A.shape[0], len(flaps)
-    if F == 0:
-        return A, B, C, np.zeros((C.shape[0], 0))
-    w = np.array([f.bandwidth_rad_s for f in flaps])
-    act_A = np.block([[np.zeros((F, F)), np.eye(F)], [-np.diag(w**2), -np.diag(1.4 * w)]])
-    act_B = np.vstack([np.zeros((F, F)), np.diag(w**2)])
-    # plant input u = [beta, beta_t, beta_tt] = [x1, x2, act_A[F:] x + act_B[F:] cmd]
-    u_of_x = np.vstack([np.hstack([np.eye(F), np.zeros((F, F))]), np.hstack([np.zeros((F, F)), np.eye(F)]), act_A[F:]])
-    u_of_cmd = np.vstack([np.zeros((2 * F, F)), act_B[F:]])
-    A_aug = np.block([[A, B @ u_of_x], [np.zeros((2 * F, n)), act_A]])
-    B_aug = np.vstack([B @ u_of_cmd, act_B])
-    C_aug = np.hstack([C, np.zeros((C.shape[0], 2 * F))])
-    return A_aug, B_aug, C_aug, np.zeros((C.shape[0], F))
+    """The plant with each flap's 2nd-order actuator appended (`wing_sim.dynamics.actuator.with_actuators`)."""
+    from wing_sim.dynamics.actuator import with_actuators as augment
+
+    return augment(system.A, system.B, system.C, system.D, flaps)
 
 
 def run(args) -> int:

@@ -1,4 +1,4 @@
-"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, lift, bag).
+"""`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, lift, bag, control).
 
 Each subcommand lives in wing_sim/cli/<name>.py with `add_arguments(parser)` and `run(args) -> int`.
 Errors (bad wing files, bad options) print one line `wing-sim: error: ...` and exit non-zero.
@@ -19,6 +19,7 @@ COMMANDS = {
     "sweep": "RMS and Poincare peaks against airspeed (bifurcation diagram)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze",
+    "control": "flutter-suppression controller: design (LQG, python-control), analyze (closed loop vs airspeed)",
 }
 
 

@@ -19,7 +19,7 @@ from scipy.linalg import expm
 
 from wing_sim.wing import Flap
 
-__all__ = ["FlapActuator", "ACTUATOR_DAMPING_RATIO"]
+__all__ = ["FlapActuator", "ACTUATOR_DAMPING_RATIO", "with_actuators"]
 
 ACTUATOR_DAMPING_RATIO = 0.7
 
@@ -136,3 +136,24 @@ class FlapActuator:
         out[F:2 * F] = self.beta_t
         out[2 * F:] = self.beta_tt
         return out
+
+
+def with_actuators(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, flaps: tuple[Flap, ...],
+                   damping_ratio: float = ACTUATOR_DAMPING_RATIO):
+    """The linear plant x_t = A x + B u, y = C x + D u (u = [beta, beta_t, beta_tt] per flap) with each
+    flap's linear servo beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t appended (no limits).
+
+    Returns (A_aug, B_aug, C_aug, D_aug): state [x, beta (F), beta_t (F)], input beta_cmd (F, rad).
+    """
+    n, F = A.shape[0], len(flaps)
+    if F == 0:
+        return A, np.zeros((n, 0)), C, np.zeros((C.shape[0], 0))
+    w = np.array([f.bandwidth_rad_s for f in flaps])
+    act_A = np.block([[np.zeros((F, F)), np.eye(F)], [-np.diag(w**2), -np.diag(2.0 * damping_ratio * w)]])
+    act_B = np.vstack([np.zeros((F, F)), np.diag(w**2)])
+    # plant input u = [beta, beta_t, beta_tt] = [x1, x2, act_A[F:] x + act_B[F:] cmd]
+    u_of_x = np.vstack([np.eye(2 * F), act_A[F:]])
+    u_of_cmd = np.vstack([np.zeros((2 * F, F)), act_B[F:]])
+    A_aug = np.block([[A, B @ u_of_x], [np.zeros((2 * F, n)), act_A]])
+    B_aug = np.vstack([B @ u_of_cmd, act_B])
+    return A_aug, B_aug, np.hstack([C, D @ u_of_x]), D @ u_of_cmd
