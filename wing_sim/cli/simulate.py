@@ -43,6 +43,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--controller", metavar="FILE.npz",
+                        help="a discrete controller (wing-sim control design) in the loop: sensors, one-tick delay, "
+                             "actuator as in the node (fixed integrator; --dt must be the controller's step)")
+    parser.add_argument("--controller-on", type=float, default=0.0, metavar="T",
+                        help="time the controller is switched on, s (default 0)")
 
 
 def lco_summary(history, window_fraction: float = 0.25) -> dict:
@@ -103,6 +108,77 @@ def plot_history(history, path: str, title: str, window_fraction: float = 0.25) 
     plt.close(fig)
 
 
+def run_with_controller(args, model, speed, limits) -> int:
+    """simulate --controller: the nonlinear wing with the controller in the loop (`control.closed_loop`)."""
+    from wing_sim.control.closed_loop import run_closed_loop
+    from wing_sim.control.controller import load_controller
+    from wing_sim.dynamics.simulator import Simulator
+
+    if args.integrator != "fixed":
+        raise ValueError("--controller: runs with the fixed integrator of the node only")
+    if args.flap != "0":
+        raise ValueError("--controller: the controller sets the flap; leave --flap out")
+    if not (math.isfinite(args.controller_on) and args.controller_on >= 0):
+        raise ValueError(f"--controller-on: must be a time >= 0 s, got {args.controller_on}")
+    ctrl = load_controller(args.controller)
+    sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
+    history = run_closed_loop(sim, ctrl, args.duration, speed, kicks=((0.0, args.kick),), on_time_s=args.controller_on)
+    if args.output:
+        history.save(args.output)
+    summary = lco_summary(history, args.window)
+    twist_deg = np.degrees(np.abs(history.tip_twist_rad))
+    last = history.time_s >= history.time_s[-1] - 1.0
+    limit, rate_limit = sim.actuator.limit_rad, sim.actuator.rate_limit_rad_s
+    result = {**summary, "controller": args.controller, "controller_on_s": args.controller_on,
+              "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
+              "speed_mps": float(history.airspeed_mps[-1]), "peak_tip_twist_deg": float(twist_deg.max()),
+              "last_second_peak_tip_twist_deg": float(twist_deg[last].max()),
+              "peak_flap_rad": np.abs(history.flap_rad).max(0).tolist(),
+              "peak_flap_rate_rad_s": np.abs(history.flap_rate_rad_s).max(0).tolist(),
+              "flap_limit_rad": limit.tolist(), "flap_rate_limit_rad_s": rate_limit.tolist(),
+              "ticks_at_deflection_limit": int(np.sum(np.any(np.abs(history.flap_rad) >= limit, axis=1))),
+              "ticks_at_rate_limit": int(np.sum(np.any(np.abs(history.flap_rate_rad_s) >= rate_limit, axis=1))),
+              "dt_s": args.dt}
+    if args.plot:
+        _plot_closed_loop(history, args.plot, f"{model.model.name}, U = {result['speed_mps']:g} m/s, controller "
+                                              f"{args.controller} on at {args.controller_on:g} s")
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{model.model.name}: closed loop with {args.controller} (on at {args.controller_on:g} s), "
+          f"U = {result['speed_mps']:g} m/s, {result['final_time_s']:.3f} s")
+    print(f"  tip twist: peak {result['peak_tip_twist_deg']:.4f} deg, last second {result['last_second_peak_tip_twist_deg']:.6f} deg; "
+          f"flap peak {result['peak_flap_rad']} rad (limit {limit.tolist()}), rate {result['peak_flap_rate_rad_s']} rad/s "
+          f"(limit {rate_limit.tolist()}); ticks at the deflection / rate limit {result['ticks_at_deflection_limit']} / "
+          f"{result['ticks_at_rate_limit']}")
+    if not history.valid:
+        print(f"  stopped: {history.reason}")
+    return 0
+
+
+def _plot_closed_loop(history, path: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = history.time_s
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    axes[0].plot(t, np.degrees(history.tip_twist_rad), lw=0.7)
+    axes[0].set_ylabel("tip twist (deg)")
+    axes[1].plot(t, np.degrees(history.flap_rad), lw=0.7, label="flap")
+    axes[1].plot(t, np.degrees(history.flap_command_rad), lw=0.5, ls="--", label="command")
+    axes[1].set_ylabel("flap (deg)")
+    axes[1].legend(fontsize=7)
+    axes[2].plot(t, history.flap_rate_rad_s, lw=0.7, color="C2")
+    axes[2].set_ylabel("flap rate (rad/s)")
+    axes[2].set_xlabel("time (s)")
+    axes[0].set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def run(args) -> int:
     from wing_sim.dynamics.simulator import simulate
 
@@ -115,6 +191,8 @@ def run(args) -> int:
         raise ValueError(f"--speed: must be non-negative, got {speed}")
     model = model_from_args(args, nonlinear_stiffness=not args.no_nonlinear_stiffness,
                             nonlinear_inertia=not args.no_nonlinear_inertia)
+    if args.controller:
+        return run_with_controller(args, model, speed, limits)
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
