@@ -118,7 +118,8 @@ def _analyze(args) -> int:
 
 
 def _intervals(speeds, good) -> list[list[float]]:
-    out, start = [], None
+    """[first, last] speed of every run of consecutive True entries."""
+    out, start, prev = [], None, None
     for U, ok in zip(speeds, good):
         if ok and start is None:
             start = U

@@ -179,7 +179,8 @@ def run_with_controller(args, model, speed, limits) -> int:
         return 0
     print(f"{model.model.name}: closed loop with {args.controller} (on at {args.controller_on:g} s), "
           f"U = {result['speed_mps']:g} m/s, {result['final_time_s']:.3f} s")
-    print(f"  tip twist: peak {result['peak_tip_twist_deg']:.4f} deg, last second {result['last_second_peak_tip_twist_deg']:.6f} deg; "
+    print(f"  tip twist: peak {result['peak_tip_twist_deg']:.4f} deg, "
+          f"last second {result['last_second_peak_tip_twist_deg']:.6f} deg; "
           f"flap peak {result['peak_flap_rad']} rad (limit {limit.tolist()}), rate {result['peak_flap_rate_rad_s']} rad/s "
           f"(limit {rate_limit.tolist()}); ticks at the deflection / rate limit {result['ticks_at_deflection_limit']} / "
           f"{result['ticks_at_rate_limit']}")
