@@ -44,6 +44,7 @@ setup(
             "wing_sim_node = wing_sim.ros.node:main",
             "wing_sim_recorder = wing_sim.ros.recorder:main",
             "wing_sim_demo = wing_sim.ros.demo:main",
+            "wing_sim_controller = wing_sim.ros.controller:main",
         ],
     },
 )

@@ -22,6 +22,13 @@ wing_sim:
     airspeed_limits: [0.0, 80.0]    # m/s; commands outside are refused
     airspeed_slew_rate: 5.0         # m/s^2; 0 = airspeed commands apply at once
     kick_tip_velocity: 0.5          # m/s, tip-velocity impulse of ~/kick
+    lockstep: false                 # step tick k+1 only after the stamped command for tick k arrived (real_time_factor 0)
+    lockstep_timeout_s: 1.0         # s of wall time a lockstep tick waits for its command before stepping anyway
+    # sensors (~/tip_imu, ~/root_loads bending moment): white noise standard deviations, seeded
+    sensor_noise_acceleration: 0.0  # m/s^2
+    sensor_noise_angular_rate: 0.0  # rad/s
+    sensor_noise_root_moment: 0.0   # N m
+    sensor_noise_seed: 0
     # outputs
     state_decimation: 1             # publish the state topics every N-th tick
     shape_rate_hz: 20.0             # ~/wing_shape rate in simulated time, Hz; 0 = off

@@ -21,7 +21,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PoseStamped, WrenchStamped
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker
 
@@ -33,7 +33,8 @@ __all__ = [
     "TipState", "tip_state_msg", "tip_state_from_msg",
     "ModalState", "modal_state_msg", "modal_state_from_msg",
     "TipPose", "tip_pose_msg", "tip_pose_from_msg",
-    "RootLoads", "root_loads_msg", "root_loads_from_msg",
+    "RootLoads", "root_loads_msg", "root_loads_from_msg", "TipImu", "tip_imu_msg", "tip_imu_from_msg",
+    "control_surfaces_stamped_msg", "control_surfaces_stamped_from_msg",
     "WingShape", "wing_shape_msg", "wing_shape_from_msg",
     "AppliedInputs", "applied_inputs_msg", "applied_inputs_from_msg",
     "DiagnosticRecord", "diagnostics_msg", "diagnostics_from_msg", "OK", "WARN", "ERROR", "STALE",
@@ -119,6 +120,18 @@ def control_surfaces_msg(flap_rad) -> Float64MultiArray:
 def control_surfaces_from_msg(msg: Float64MultiArray) -> np.ndarray:
     """Flap commands (rad) as a float array, in message order (not validated)."""
     return np.asarray(msg.data, dtype=float)
+
+
+def control_surfaces_stamped_msg(time_s, flap_rad) -> JointState:
+    """~/control_surfaces_stamped: joints flap_1..F, position = command (rad), stamped with the time
+    (s) of the measurement the command answers; velocity and effort zeros."""
+    data = _floats(flap_rad)
+    return _joint_state(time_s, topics.flap_joint_names(len(data)), data, np.zeros(len(data)))
+
+
+def control_surfaces_stamped_from_msg(msg: JointState) -> tuple[float, np.ndarray]:
+    """(stamp s, flap commands rad) in message order (not validated)."""
+    return seconds(msg), np.asarray(msg.position, dtype=float)
 
 
 # ---------------------------------------------------------------- tip and modal state
@@ -222,6 +235,39 @@ def root_loads_msg(time_s, root_shear_n, root_bending_moment_nm, root_torsion_nm
 def root_loads_from_msg(msg: WrenchStamped) -> RootLoads:
     w = msg.wrench
     return RootLoads(seconds(msg), w.force.z, w.torque.x, -w.torque.y)
+
+
+@dataclass(frozen=True)
+class TipImu:
+    """Tip IMU in wing_tip: linear acceleration (3, m/s^2), angular velocity (3, rad/s), twist (rad)."""
+
+    time_s: float
+    linear_acceleration_mps2: np.ndarray
+    angular_velocity_rad_s: np.ndarray
+    tip_twist_rad: float
+
+
+def tip_imu_msg(time_s, linear_acceleration_mps2, angular_velocity_rad_s, tip_twist_rad,
+                acceleration_variance: float = 0.0, angular_rate_variance: float = 0.0) -> Imu:
+    """~/tip_imu: sensor_msgs/Imu in wing_tip; orientation = the frame's twist in wing_root (rotation of
+    -tip_twist_rad about +y, covariance unknown: zeros), diagonal covariances = the noise variances."""
+    msg = Imu()
+    msg.header.stamp = stamp(time_s)
+    msg.header.frame_id = topics.FRAME_TIP
+    half = -0.5 * float(tip_twist_rad)
+    msg.orientation.y, msg.orientation.w = math.sin(half), math.cos(half)
+    a = _floats(linear_acceleration_mps2, 3, "linear_acceleration_mps2")
+    w = _floats(angular_velocity_rad_s, 3, "angular_velocity_rad_s")
+    msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = a
+    msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = w
+    msg.linear_acceleration_covariance = [float(acceleration_variance) if i % 4 == 0 else 0.0 for i in range(9)]
+    msg.angular_velocity_covariance = [float(angular_rate_variance) if i % 4 == 0 else 0.0 for i in range(9)]
+    return msg
+
+
+def tip_imu_from_msg(msg: Imu) -> TipImu:
+    a, w, q = msg.linear_acceleration, msg.angular_velocity, msg.orientation
+    return TipImu(seconds(msg), np.array([a.x, a.y, a.z]), np.array([w.x, w.y, w.z]), -2.0 * math.atan2(q.y, q.w))
 
 
 @dataclass(frozen=True)

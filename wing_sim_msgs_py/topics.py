@@ -9,7 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "NODE_NAME", "FRAME_ROOT", "TIP_JOINTS", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
+    "NODE_NAME", "CONTROLLER_NODE_NAME", "FRAME_ROOT", "FRAME_TIP", "TIP_IMU", "CONTROL_SURFACES_STAMPED", "ENABLE",
+    "TIP_JOINTS", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
     "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK",
     "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS",
@@ -21,6 +22,10 @@ FRAME_ROOT = "wing_root"
 """Frame of every stamped wing message: origin on the elastic axis at the root, x forward (toward
 the leading edge), y along the undeformed elastic axis root -> tip, z up (REP 103 axes of a left
 wing). Bending v is +z; a nose-up twist phi is a rotation of -phi about +y."""
+FRAME_TIP = "wing_tip"
+"""Frame of ~/tip_imu: origin on the elastic axis at the tip, the wing_root axes turned with the tip
+twist (a rotation of -phi about +y, the orientation of ~/tip_pose); the bending slope is not in it."""
+CONTROLLER_NODE_NAME = "wing_sim_controller"
 TIP_JOINTS = ("tip_deflection", "tip_twist")
 DIAGNOSTIC_NAME = "simulation"   # DiagnosticStatus.name is "<node name>: simulation"
 HARDWARE_ID = "wing_sim"
@@ -40,6 +45,11 @@ class Endpoint:
 AIRSPEED = Endpoint("~/airspeed", "std_msgs/msg/Float64", "command", "free-stream speed command, m/s")
 CONTROL_SURFACES = Endpoint("~/control_surfaces", "std_msgs/msg/Float64MultiArray", "command",
                             "flap deflection commands, rad, one entry per flap")
+CONTROL_SURFACES_STAMPED = Endpoint(
+    "~/control_surfaces_stamped", "sensor_msgs/msg/JointState", "command",
+    "flap commands (rad, joints flap_1..F, position) stamped with the measurement tick they answer (lockstep)")
+TIP_IMU = Endpoint("~/tip_imu", "sensor_msgs/msg/Imu", "state",
+                   "tip accelerometer (m/s^2) and rate gyro (rad/s) in wing_tip, from the model's state derivative")
 TIP_STATE = Endpoint("~/tip_state", "sensor_msgs/msg/JointState", "state",
                      "tip_deflection (m, m/s), tip_twist (rad, rad/s)")
 MODAL_STATE = Endpoint("~/modal_state", "sensor_msgs/msg/JointState", "state",
@@ -60,9 +70,11 @@ CLOCK = Endpoint("/clock", "rosgraph_msgs/msg/Clock", "clock", "simulated time (
 RESET = Endpoint("~/reset", "std_srvs/srv/Trigger", doc="back to rest at initial_airspeed; clears ERROR")
 PAUSE = Endpoint("~/pause", "std_srvs/srv/SetBool", doc="data=true pauses stepping, false resumes")
 KICK = Endpoint("~/kick", "std_srvs/srv/Trigger", doc="tip-velocity impulse of kick_tip_velocity m/s")
+ENABLE = Endpoint("~/enable", "std_srvs/srv/SetBool",
+                  doc="wing_sim_controller: data=true closes the loop (state reset), false sends zero commands")
 
-SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES)
-PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
+SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES, CONTROL_SURFACES_STAMPED)
+PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, TIP_IMU, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
 SERVICES = (RESET, PAUSE, KICK)
 RECORDED_TOPICS = SUBSCRIPTIONS + PUBLICATIONS
 """What a recording of a run holds: the commands and everything the node publishes."""

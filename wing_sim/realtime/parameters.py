@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 __all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "validate_parameters",
-           "build_simulator", "linear_stability_speeds"]
+           "build_simulator", "linear_stability_speeds", "sensor_noise"]
 
 AERO_MODELS = ("wagner", "peters2d")
 
@@ -36,6 +36,14 @@ PARAMETER_TABLE = {
     "rerun_exaggeration": (1.0, "rerun 3D wing: deflection and twist drawn this many times true scale", "startup",
                            (0.1, 1000.0)),
     "start_paused": (False, "start with stepping paused (resume with ~/pause false)", "startup", None),
+    "sensor_noise_acceleration": (0.0, "white noise std of the tip accelerometer, m/s^2 (0 = none)", "live", (0.0, 1.0e3)),
+    "sensor_noise_angular_rate": (0.0, "white noise std of the tip rate gyro, rad/s (0 = none)", "live", (0.0, 1.0e3)),
+    "sensor_noise_root_moment": (0.0, "white noise std of the root bending moment, N m (0 = none)", "live", (0.0, 1.0e6)),
+    "sensor_noise_seed": (0, "seed of the sensor noise generator (restarted on a change or reset)", "live", (0, 2**31 - 1)),
+    "lockstep": (False, "step tick k+1 only after the stamped command answering tick k arrived (needs "
+                 "real_time_factor 0)", "live", None),
+    "lockstep_timeout_s": (1.0, "lockstep: wall time to wait for a command before stepping anyway (counted), s",
+                           "live", (1.0e-3, 3600.0)),
     "realtime_priority": (0, "SCHED_FIFO priority of the stepping thread (1..99; 0 = normal scheduling)", "startup", (0, 99)),
 }
 PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
@@ -80,6 +88,8 @@ def validate_parameters(values: dict) -> str | None:
             parse_sink(rerun)
         except ValueError as exc:
             return str(exc)
+    if values["lockstep"] and values["real_time_factor"] != 0.0:
+        return "lockstep needs real_time_factor 0: the controller's answer, not the wall clock, paces the ticks"
     if values["realtime_priority"] > 0 and values["real_time_factor"] == 0.0:
         return ("realtime_priority needs real_time_factor > 0: a free-running loop at real-time priority "
                 "would starve the machine")
@@ -96,6 +106,14 @@ def build_simulator(values: dict):
         bending_modes=int(values["bending_modes"]), torsion_modes=int(values["torsion_modes"]),
         nonlinear_stiffness=bool(values["nonlinear_stiffness"]), nonlinear_inertia=bool(values["nonlinear_inertia"]),
         structural_damping=None if damping == -1.0 else float(damping), dt_s=1.0 / int(values["rate_hz"]))
+
+
+def sensor_noise(values: dict):
+    """The `SensorNoise` of a parameter set."""
+    from wing_sim.control.sensors import SensorNoise
+
+    return SensorNoise(float(values["sensor_noise_acceleration"]), float(values["sensor_noise_angular_rate"]),
+                       float(values["sensor_noise_root_moment"]), int(values["sensor_noise_seed"]))
 
 
 def linear_stability_speeds(model) -> tuple[float, float]:

@@ -28,9 +28,11 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from wing_sim.control.sensors import SensorModel
 from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority
 from wing_sim.realtime.parameters import (
@@ -39,6 +41,7 @@ from wing_sim.realtime.parameters import (
     REBUILD_PARAMETERS,
     build_simulator,
     linear_stability_speeds,
+    sensor_noise,
     validate_parameters,
 )
 from wing_sim_msgs_py import conversions as cv
@@ -87,6 +90,10 @@ class WingSimNode(Node):
         self._error: str | None = None
         self._kick_pending = 0.0
         self._stop = False
+        self.lockstep_timeouts = 0               # lockstep waits that ended without the command
+        self._lockstep_since: float | None = None
+        self._published_wall: dict[int, float] = {}   # tick -> wall time its state was published
+        self._latency_stats = RingStats()
         self._reset_inputs()
         self._model_changed()
 
@@ -97,6 +104,8 @@ class WingSimNode(Node):
         self.create_subscription(Float64, topics.AIRSPEED.name, self._on_airspeed, qos.profile(topics.AIRSPEED))
         self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
                                  qos.profile(topics.CONTROL_SURFACES))
+        self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name, self._on_control_surfaces_stamped,
+                                 qos.profile(topics.CONTROL_SURFACES_STAMPED))
         self.create_service(Trigger, topics.RESET.name, self._on_reset)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause)
         self.create_service(Trigger, topics.KICK.name, self._on_kick)
@@ -169,6 +178,9 @@ class WingSimNode(Node):
             self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
             self._pacer.overruns, self._pacer.resyncs = old.overruns, old.resyncs
             self._pacer.anchor(time.monotonic(), self._ticks)
+        if changed & {"sensor_noise_acceleration", "sensor_noise_angular_rate", "sensor_noise_root_moment",
+                      "sensor_noise_seed"}:
+            self._sensors = SensorModel(self._sim.model, sensor_noise(new))
         if "publish_clock" in changed:
             self._set_clock_publisher(new["publish_clock"])
         if "airspeed_limits" in changed:
@@ -206,6 +218,9 @@ class WingSimNode(Node):
         self._flap_command = np.zeros(self._sim.n_flaps)
         self._kick_pending = 0.0
         self._ticks = int(self._sim.state().ticks)
+        self._command_tick = -1                  # tick whose measurement the last stamped command answered
+        if hasattr(self, "_sensors"):
+            self._sensors.reset()
 
     def _model_changed(self) -> None:
         s_m, _, _ = self._sim.shape(2)
@@ -213,6 +228,7 @@ class WingSimNode(Node):
         self._n_bending = int(self._values["bending_modes"])
         self._flap_limits = np.asarray(self._sim.flap_limits_rad, dtype=float).ravel()
         self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
+        self._sensors = SensorModel(self._sim.model, sensor_noise(self._values))
         if hasattr(self, "_pacer"):
             self._pacer.anchor(time.monotonic(), self._ticks)
 
@@ -232,17 +248,32 @@ class WingSimNode(Node):
         self._airspeed_target = value
 
     def _on_control_surfaces(self, msg: Float64MultiArray) -> None:
-        kind, reason, command, saturated = check_flaps(cv.control_surfaces_from_msg(msg), self._sim.n_flaps,
-                                                       self._flap_limits)
+        self._accept_flaps(cv.control_surfaces_from_msg(msg))
+
+    def _on_control_surfaces_stamped(self, msg: JointState) -> None:
+        """A controller's command, stamped with the measurement it answers (lockstep waits for it)."""
+        time_s, command = cv.control_surfaces_stamped_from_msg(msg)
+        if not self._accept_flaps(command):
+            return
+        tick = int(round(time_s * self._values["rate_hz"]))
+        self._command_tick = tick
+        published = self._published_wall.pop(tick, None)
+        if published is not None:
+            self._latency_stats.add(time.monotonic() - published)
+
+    def _accept_flaps(self, values) -> bool:
+        """Check a flap command; keep it for the next tick (True) or refuse it (False, counted)."""
+        kind, reason, command, saturated = check_flaps(values, self._sim.n_flaps, self._flap_limits)
         if kind is not None:
             self._refuse("flaps", kind, reason)
-            return
+            return False
         if saturated:
             self.counters.flaps_saturated += 1
             self.get_logger().warning(f"flap command saturated to +-{self._flap_limits.tolist()} rad",
                                       throttle_duration_sec=1.0)
         self.counters.accepted_flaps += 1
         self._flap_command = command
+        return True
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
@@ -291,6 +322,7 @@ class WingSimNode(Node):
             step_s = time.perf_counter() - t0     # Simulator.step alone; reading the state out is publishing
             step_cpu_s = time.thread_time() - c0 if self.timing is not None else 0.0
             st = sim.state()
+            reading = self._sensors.measure(sim)     # every tick: the noise sequence follows the ticks
         except Exception as exc:  # the model refused to go on: hold in ERROR, never crash
             self._enter_error(f"model step failed: {type(exc).__name__}: {exc}")
             return False
@@ -299,7 +331,7 @@ class WingSimNode(Node):
         if not st.valid:
             self._enter_error(st.reason or "model state invalid")
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
-            self._publish_state(st, kick)
+            self._publish_state(st, kick, reading)
         if self._clock_pub is not None:
             self._clock_pub.publish(cv.clock_msg(st.time_s))
         rate = self._values["shape_rate_hz"]
@@ -314,15 +346,22 @@ class WingSimNode(Node):
             self.timing.tick_s.append(time.perf_counter() - tick_start)
         return self._error is None
 
-    def _publish_state(self, st, kick: float) -> None:
+    def _publish_state(self, st, kick: float, reading) -> None:
         t = cv.stamp(st.time_s)   # one stamp shared by all state messages of the tick
         pub = self._pub
+        noise = self._sensors.noise
         pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
             t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
         pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, self._n_bending))
         pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, self._span_m, st.tip_deflection_m, st.tip_twist_rad))
-        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, st.root_bending_moment_nm,
+        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, reading.root_bending_moment_nm,
                                                               st.root_torsion_nm))
+        pub[topics.TIP_IMU.name].publish(cv.tip_imu_msg(
+            t, reading.linear_acceleration_mps2, reading.angular_velocity_rad_s, st.tip_twist_rad,
+            noise.acceleration_mps2 ** 2, noise.angular_rate_rad_s ** 2))
+        if len(self._published_wall) > 1000:
+            self._published_wall.clear()
+        self._published_wall[self._ticks] = time.monotonic()
         pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
             t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick))
 
@@ -352,7 +391,10 @@ class WingSimNode(Node):
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
             "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
+            "lockstep": bool(self._values["lockstep"]), "lockstep_timeouts": self.lockstep_timeouts,
         }
+        c50, c99, cmax = (1e3 * x for x in self._latency_stats.percentiles())
+        values.update(command_latency_ms_p50=c50, command_latency_ms_p99=c99, command_latency_ms_max=cmax)
         values.update(self.counters.as_values())
         if self._error is not None:
             level, message = cv.ERROR, f"halted: {self._error} (call ~/reset)"
@@ -365,6 +407,7 @@ class WingSimNode(Node):
             level, message = cv.OK, "paused" if self._paused else "running"
         self._step_stats.clear()
         self._lag_stats.clear()
+        self._latency_stats.clear()
         return level, message, values
 
     def publish_diagnostics(self) -> None:
@@ -411,6 +454,30 @@ class WingSimNode(Node):
         """Make `run` return after the current wake-up."""
         self._stop = True
 
+    def _command_arrived(self) -> bool:
+        """Lockstep: the stamped command answering the last published tick is here (or no tick ran yet)."""
+        return self._ticks == 0 or self._command_tick >= self._ticks
+
+    def _lockstep_deadline(self, now: float) -> float:
+        if self._lockstep_since is None:
+            self._lockstep_since = now
+        return self._lockstep_since + self._values["lockstep_timeout_s"]
+
+    def _lockstep_due(self, now: float) -> int:
+        """Lockstep: 1 tick when the command answering the last tick arrived or the wait timed out
+        (counted in lockstep_timeouts; the last command is then kept), else 0."""
+        if self._command_arrived():
+            self._lockstep_since = None
+            return 1
+        if now >= self._lockstep_deadline(now):
+            self.lockstep_timeouts += 1
+            self._lockstep_since = None
+            self.get_logger().warning(f"lockstep: no command for tick {self._ticks} within "
+                                      f"{self._values['lockstep_timeout_s']} s; stepping with the last one "
+                                      f"[{self.lockstep_timeouts} timeouts]", throttle_duration_sec=1.0)
+            return 1
+        return 0
+
     def run(self, until=None) -> None:
         """Serve callbacks and run due ticks until shutdown, `request_stop()`, or `until(node)` is true
         (checked after every wake-up). Returns normally on SIGINT/SIGTERM (rclpy's handlers)."""
@@ -428,11 +495,15 @@ class WingSimNode(Node):
             while self.context.ok() and not self._stop:
                 now = time.monotonic()
                 running = not self._paused and self._error is None
+                waiting = running and self._values["lockstep"] and not self._command_arrived()
                 wake = next_diag if not running else min(next_diag, self._pacer.next_deadline_s(self._ticks))
-                executor.spin_once(timeout_sec=max(0.0, wake - now) if not (running and self._pacer.free_running) else 0.0)
+                if waiting:
+                    wake = min(next_diag, self._lockstep_deadline(now))
+                free = running and self._pacer.free_running and not waiting
+                executor.spin_once(timeout_sec=0.0 if free else max(0.0, wake - now))
                 now = time.monotonic()
                 if not self._paused and self._error is None:
-                    n = self._pacer.due(now, self._ticks)
+                    n = self._lockstep_due(now) if self._values["lockstep"] else self._pacer.due(now, self._ticks)
                     for _ in range(n):
                         if not self.context.ok() or not self.tick():
                             break

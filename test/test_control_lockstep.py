@@ -1,0 +1,60 @@
+"""Closed loop across two processes over DDS: wing_sim_node in lockstep with wing_sim_controller
+equals the offline closed loop (`control.closed_loop.run_closed_loop`, what `simulate --controller`
+runs) to 1e-9 over 10 s at 36 m/s, where the open loop grows into the 7.9 deg LCO."""
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+from std_srvs.srv import SetBool, Trigger
+from test_node import NODE_UNDER_TEST, Probe
+from test_node_process import context, node_cmd  # noqa: F401  (fixtures)
+
+from wing_sim.control.closed_loop import run_closed_loop
+from wing_sim.control.controller import load_controller
+from wing_sim.dynamics.simulator import Simulator
+from wing_sim_msgs_py import conversions as cv
+from wing_sim_msgs_py import topics
+
+REPO = Path(__file__).resolve().parent.parent
+CONTROLLER = REPO / "config" / "controllers" / "flutter_lqg_36.npz"
+DURATION_S = 10.0
+
+
+def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, node_cmd):  # noqa: F811
+    node = spawn_python(node_cmd + ["-p", "real_time_factor:=0.0", "-p", "lockstep:=true", "-p", "start_paused:=true",
+                                    "-p", "initial_airspeed:=36.0", "-p", "airspeed_slew_rate:=0.0",
+                                    "-p", "lockstep_timeout_s:=5.0"])
+    ctrl = spawn_python(["-m", "wing_sim.ros.controller", "--ros-args", "-p", f"controller_file:={CONTROLLER}",
+                         "-p", f"wing_node:={NODE_UNDER_TEST}", "-r", f"__node:=ctrl_{NODE_UNDER_TEST}"])
+    probe = Probe(context)
+    fq = lambda e: topics.fully_qualified(e, NODE_UNDER_TEST)
+    try:
+        assert probe.kick.wait_for_service(20.0) and probe.pause.wait_for_service(20.0), node.read_output()
+        assert probe.wait_for(lambda: probe.node.count_subscribers(fq(topics.TIP_IMU)) >= 1
+                              and probe.node.count_publishers(fq(topics.CONTROL_SURFACES_STAMPED)) >= 1, 30.0), \
+            ctrl.read_output()
+        time.sleep(1.0)                                   # let the wing node match the controller's publisher too
+        for client, request in ((probe.kick, Trigger.Request()), (probe.pause, SetBool.Request(data=False))):
+            future = client.call_async(request)
+            assert probe.wait_for(future.done, 10.0) and future.result().success
+        ticks = int(round(DURATION_S * 1000))
+        assert probe.wait_for(lambda: probe.count("tip") >= ticks, 300.0), (probe.count("tip"), node.read_output())
+        assert probe.wait_for(lambda: probe.count("diag") > 0, 10.0)
+        diag = cv.diagnostics_from_msg(probe.received["diag"][-1])[0]
+    finally:
+        probe.close()
+        for proc in (ctrl, node):
+            proc.send_signal(signal.SIGINT)
+            proc.wait(5)
+    tips = sorted((cv.tip_state_from_msg(m) for m in probe.received["tip"]), key=lambda s: s.time_s)[:ticks]
+    got = np.array([(s.time_s, s.tip_twist_rad, s.tip_deflection_m) for s in tips])
+    offline = run_closed_loop(Simulator.from_params(), load_controller(str(CONTROLLER)), DURATION_S, 36.0,
+                              kicks=((0.0, 0.5),))
+    assert diag.number("lockstep_timeouts") == 0
+    assert np.allclose(got[:, 0], offline.time_s[:ticks], rtol=0, atol=1e-9)
+    assert np.max(np.abs(got[:, 1] - offline.tip_twist_rad[:ticks])) < 1e-9
+    assert np.max(np.abs(got[:, 2] - offline.tip_deflection_m[:ticks])) < 1e-9
+    assert np.degrees(np.abs(offline.tip_twist_rad[-1000:])).max() < 0.079    # and it is a decay: < 1 % of the LCO

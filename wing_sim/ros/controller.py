@@ -1,0 +1,141 @@
+"""wing_sim_controller: a discrete controller file (wing-sim control design) in a ROS 2 loop with wing_sim_node.
+
+Subscribes to the wing node's `~/tip_imu`, `~/root_loads` and `~/applied_inputs` (for the airspeed
+of a gain-scheduled controller); when all three of one tick (same stamp) are in, it runs one
+controller step on the `sensors.SENSOR_NAMES` channels and publishes the command on the wing
+node's `~/control_surfaces_stamped`, stamped with that tick, so that a wing node in `lockstep`
+steps the next tick with it (docs/ros_interface.md). Off (`~/enable` false, or parameter
+`enabled` false at start-up): zero commands, still one per tick; switching on resets the
+controller state. Diagnostics on /diagnostics (`<node>: controller`): commands sent, enabled,
+compute time, saturated commands, incomplete ticks dropped.
+
+Parameters: `controller_file` (path, required), `wing_node` (name of the wing node, default
+`wing_sim`), `enabled` (default true).
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from sensor_msgs.msg import Imu, JointState
+from std_srvs.srv import SetBool
+
+from wing_sim.control.controller import load_controller
+from wing_sim.realtime.pacing import RingStats
+from wing_sim_msgs_py import conversions as cv
+from wing_sim_msgs_py import qos, topics
+
+__all__ = ["ControllerNode", "main"]
+
+_PARTS = ("imu", "loads", "inputs")
+
+
+class ControllerNode(Node):
+    """The controller node (module docstring). Construct after rclpy.init(); spin it."""
+
+    def __init__(self, node_name: str = topics.CONTROLLER_NODE_NAME, **node_kwargs):
+        super().__init__(node_name, **node_kwargs)
+        path = self.declare_parameter("controller_file", "").value
+        wing = self.declare_parameter("wing_node", topics.NODE_NAME).value
+        self.enabled = bool(self.declare_parameter("enabled", True).value)
+        if not path:
+            raise ValueError("controller_file: the parameter is required (a .npz from wing-sim control design)")
+        self.controller = load_controller(path)
+        self._pending: dict[int, dict] = {}
+        self.commands_sent = 0
+        self.saturated = 0
+        self.dropped = 0
+        self._compute = RingStats()
+        name = lambda e: topics.fully_qualified(e, wing, self.get_namespace())
+        self._pub = self.create_publisher(JointState, name(topics.CONTROL_SURFACES_STAMPED),
+                                          qos.profile(topics.CONTROL_SURFACES_STAMPED))
+        self._diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos.profile(topics.DIAGNOSTICS))
+        for part, (kind, endpoint) in zip(_PARTS, ((Imu, topics.TIP_IMU), (WrenchStamped, topics.ROOT_LOADS),
+                                                    (JointState, topics.APPLIED_INPUTS))):
+            self.create_subscription(kind, name(endpoint), lambda msg, p=part: self._on_part(p, msg), qos.profile(endpoint))
+        self.create_service(SetBool, topics.ENABLE.name, self._on_enable)
+        self.create_timer(1.0, self.publish_diagnostics)
+        self.get_logger().info(f"controller {path}: {self.controller.n_states} states, {1 / self.controller.dt_s:g} Hz, "
+                               f"schedule {self.controller.schedule}; wing node '{wing}'; "
+                               f"{'enabled' if self.enabled else 'disabled'}")
+
+    def _on_enable(self, request, response):
+        if bool(request.data) and not self.enabled:
+            self.controller.reset()
+        self.enabled = bool(request.data)
+        response.success, response.message = True, "enabled" if self.enabled else "disabled (zero commands)"
+        return response
+
+    def _on_part(self, part: str, msg) -> None:
+        stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        parts = self._pending.setdefault(stamp_ns, {})
+        parts[part] = msg
+        if len(parts) == len(_PARTS):
+            del self._pending[stamp_ns]
+            stale = [k for k in self._pending if k < stamp_ns]
+            self.dropped += len(stale)
+            for k in stale:
+                del self._pending[k]
+            self._answer(stamp_ns, parts)
+
+    def _answer(self, stamp_ns: int, parts: dict) -> None:
+        start = time.perf_counter()
+        imu = cv.tip_imu_from_msg(parts["imu"])
+        moment = cv.root_loads_from_msg(parts["loads"]).root_bending_moment_nm
+        airspeed = cv.applied_inputs_from_msg(parts["inputs"]).airspeed_mps
+        y = np.array([imu.linear_acceleration_mps2[2], imu.angular_velocity_rad_s[0], imu.angular_velocity_rad_s[1],
+                      moment])
+        n_out = len(self.controller.output_names)
+        if self.enabled and np.all(np.isfinite(y)):
+            command = self.controller.step(y, airspeed)
+            self.saturated += int(np.any(np.abs(command) >= self.controller.command_limit_rad))
+        else:
+            command = np.zeros(n_out)
+        self._pub.publish(cv.control_surfaces_stamped_msg(stamp_ns * 1e-9, command))
+        self.commands_sent += 1
+        self._compute.add(time.perf_counter() - start)
+
+    def publish_diagnostics(self) -> None:
+        p50, p99, pmax = (1e6 * x for x in self._compute.percentiles())
+        values = {"enabled": self.enabled, "commands_sent": self.commands_sent, "saturated_commands": self.saturated,
+                  "incomplete_ticks_dropped": self.dropped, "compute_time_us_p50": p50, "compute_time_us_p99": p99,
+                  "compute_time_us_max": pmax, "controller_states": self.controller.n_states,
+                  "design_airspeed_mps": self.controller.design_airspeed_mps, "schedule": self.controller.schedule}
+        msg = cv.diagnostics_msg(0.0, cv.OK, "enabled" if self.enabled else "disabled", values, node_name=self.get_name())
+        msg.status[0].name = f"{self.get_name()}: controller"
+        self._diag.publish(msg)
+
+
+def main(args=None) -> int:
+    """Entry point of `wing_sim_controller` (--ros-args -p controller_file:=FILE.npz)."""
+    rclpy.init(args=sys.argv if args is None else args)
+    node, code = None, 0
+    try:
+        node = ControllerNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        executor.spin()
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+    except Exception as exc:  # bad parameters / controller file: one clear line, non-zero exit
+        if rclpy.ok():
+            print(f"wing_sim_controller: {exc}", file=sys.stderr)
+            code = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
+if __name__ == "__main__":
+    main()
