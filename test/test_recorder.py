@@ -56,6 +56,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
                 topics.MODAL_STATE: cv.modal_state_msg(t, eta, -eta, N_BENDING),
                 topics.TIP_POSE: cv.tip_pose_msg(t, 16.0, d, tw),
                 topics.ROOT_LOADS: cv.root_loads_msg(t, 10.0 + i, -2.0 * i, 0.5 * i),
+                topics.TIP_IMU: cv.tip_imu_msg(t, [0.0, 0.0, 0.5 * i], [0.01 * i, -twr, 0.0], tw),
                 topics.APPLIED_INPUTS: cv.applied_inputs_msg(t, 20.0 + 1e-3 * i, 0.0, [0.01 * i], [0.01 * i], [0.0]),
                 topics.CLOCK: cv.clock_msg(t)}
         if i % SHAPE_EVERY == 0:
@@ -65,6 +66,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
             msgs[topics.DIAGNOSTICS] = cv.diagnostics_msg(t, 0, "running", {"ticks": i, "real_time_factor": 1.0})
             msgs[topics.AIRSPEED] = cv.airspeed_msg(20.0 + i)
             msgs[topics.CONTROL_SURFACES] = cv.control_surfaces_msg([0.001 * i])
+            msgs[topics.CONTROL_SURFACES_STAMPED] = cv.control_surfaces_stamped_msg(t, [0.001 * i])
         sent_ns.append(time.time_ns())
         for endpoint, msg in msgs.items():
             pubs[endpoint].publish(msg)
@@ -139,7 +141,7 @@ def test_resolve_topics_names_and_errors():
                                        "/diagnostics", "/clock"]
     assert [s.type for s in specs][:2] == ["sensor_msgs/msg/JointState"] * 2
     everything = resolve_topics(None, node_name="left_wing", namespace="/plane")
-    assert len(everything) == 10 and "/plane/left_wing/tip_state" in [s.name for s in everything]
+    assert len(everything) == 12 and "/plane/left_wing/tip_state" in [s.name for s in everything]   # 3 commands + 9 outputs
     assert "/clock" in [s.name for s in everything] and "/diagnostics" in [s.name for s in everything]
     with pytest.raises(ValueError, match="topics: 'tip_stat' is not a wing_sim topic"):
         resolve_topics(["tip_stat"])
