@@ -1,9 +1,10 @@
 """wing-sim linearize: the linear aeroelastic system at an airspeed, exported for control design.
 
 The .npz holds A, B, C, D and the state/input/output labels (x' = A x + B u, y = C x + D u;
-u = [beta, beta_t, beta_tt] per flap, y = tip deflection m, twist rad and their rates), plus
-A_act, B_act, C_act, D_act: the same plant with each flap's 2nd-order actuator appended, so that the
-input is the commanded flap angle (rad) — the form python-control or MATLAB would want.
+u = [beta, beta_t, beta_tt] per flap and the vertical gust velocity w_g (m/s, last column: B_w),
+y = tip deflection m, twist rad and their rates), plus A_act, B_act, C_act, D_act: the same plant
+with each flap's 2nd-order actuator appended, so that the inputs are the commanded flap angles (rad)
+and w_g — the form python-control or MATLAB would want.
 """
 from __future__ import annotations
 
@@ -19,7 +20,10 @@ def add_arguments(parser) -> None:
 
 
 def with_actuators(system, flaps):
-    """The plant with each flap's 2nd-order actuator appended (`wing_sim.dynamics.actuator.with_actuators`)."""
+    """The plant with each flap's 2nd-order actuator appended (`wing_sim.dynamics.actuator.with_actuators`).
+
+    Inputs of the result: the F flap commands (rad), then the plant's inputs after its 3F flap
+    inputs unchanged (the gust velocity w_g, m/s: its column B_w)."""
     from wing_sim.dynamics.actuator import with_actuators as augment
 
     return augment(system.A, system.B, system.C, system.D, flaps)

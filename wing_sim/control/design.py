@@ -104,6 +104,7 @@ def design_plant(model, airspeed_mps: float, dt_s: float) -> DesignPlant:
     flaps = model.model.flaps
     F = len(flaps)
     A, B, Cy, Dy = with_actuators(system.A, system.B, Cs, Ds, flaps)
+    B, Dy = B[:, :F], Dy[:, :F]              # the flap commands (a gust input, if any, follows them)
     Cz = np.hstack([Cz, np.zeros((2, 2 * F))])
     sampled = control.sample_system(control.ss(A, B, Cy, Dy), dt_s, method="zoh")
     N = A.shape[0]

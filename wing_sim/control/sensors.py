@@ -10,7 +10,7 @@ tip bending slope and phi the twist (rad, nose up):
     angular velocity (rad/s)    = (cos(phi) v'_t, -phi_t, -sin(phi) v'_t)
 
 v_tt comes from the model's state derivative (the aeroelastic right-hand side at the current
-state, airspeed and actuator inputs), not from differencing. There is no gravity in the model, so
+state, airspeed, actuator inputs and gust velocity), not from differencing. There is no gravity in the model, so
 the accelerometer reads the kinematic acceleration. The root bending moment (N m, tip-up positive)
 is the Simulator's (EI v''(0)). `SENSOR_NAMES` are the measurement channels a controller sees;
 their linearisation about the undeformed wing (`SensorModel.linear_outputs`) is what the design
@@ -86,6 +86,8 @@ class SensorModel:
         self._rhs = AeroelasticRHS(model)
         self._forcing = np.zeros(self._rhs.n + self._rhs.na)
         self._xdot = np.zeros(self._rhs.n_states)
+        self._u = np.zeros(self._rhs.n_inputs)
+        self._gust_index = getattr(model, "gust_input", None)
         self._sigma = np.repeat([noise.acceleration_mps2, noise.angular_rate_rad_s, noise.root_moment_nm], [3, 3, 1])
         self.reset()
 
@@ -94,7 +96,7 @@ class SensorModel:
         self._rng = np.random.default_rng(self.noise.seed)
 
     def tip_acceleration(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray) -> float:
-        """v_tt at the tip (m/s^2) of state x at airspeed U with flap inputs u = [beta, beta_t, beta_tt]."""
+        """v_tt at the tip (m/s^2) of state x at airspeed U with inputs u = [beta, beta_t, beta_tt (3F), w_g m/s]."""
         rhs = self._rhs
         rhs.set_airspeed(airspeed_mps)
         rhs.evaluate(x, rhs.input_forcing(u, self._forcing), self._xdot)
@@ -104,7 +106,11 @@ class SensorModel:
     def measure(self, sim) -> SensorReading:
         """The reading of `sim` (a Simulator) at its current state, with noise when configured."""
         x, n, P = sim.x, self._n, self._P
-        acc = self.tip_acceleration(x, sim.airspeed_mps, sim.actuator.inputs())
+        u = self._u
+        u[:3 * sim.n_flaps] = sim.actuator.inputs()
+        if self._gust_index is not None:
+            u[self._gust_index] = sim.gust_mps
+        acc = self.tip_acceleration(x, sim.airspeed_mps, u)
         phi = float(self._tip_theta @ x[P:n])
         phi_t = float(self._tip_theta @ x[n + P:2 * n])
         slope_t = float(self._tip_slope @ x[n:n + P])
@@ -117,7 +123,7 @@ class SensorModel:
 
     def linear_outputs(self, system) -> tuple[np.ndarray, np.ndarray]:
         """(C, D) with y = C x + D u the SENSOR_NAMES channels linearised about the undeformed wing,
-        for a `LinearSystem` (x: aeroelastic state; u = [beta, beta_t, beta_tt] per flap)."""
+        for a `LinearSystem` (x: aeroelastic state; u = [beta, beta_t, beta_tt] per flap, then w_g)."""
         n, P = self._n, self._P
         N, nu = system.A.shape[0], system.B.shape[1]
         C, D = np.zeros((4, N)), np.zeros((4, nu))

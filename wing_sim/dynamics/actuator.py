@@ -129,31 +129,35 @@ class FlapActuator:
         return out
 
     def inputs(self, out: np.ndarray | None = None) -> np.ndarray:
-        """u = [beta (F) rad, beta_t (F) rad/s, beta_tt (F) rad/s^2] of the current servo state."""
+        """u = [beta (F) rad, beta_t (F) rad/s, beta_tt (F) rad/s^2] of the current servo state (into the first
+        3F entries of `out`, which may be longer: the model's further inputs are left as they are)."""
         out = self._u if out is None else out
         F = self.n_flaps
         out[:F] = self.beta
         out[F:2 * F] = self.beta_t
-        out[2 * F:] = self.beta_tt
+        out[2 * F:3 * F] = self.beta_tt
         return out
 
 
 def with_actuators(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, flaps: tuple[Flap, ...],
                    damping_ratio: float = ACTUATOR_DAMPING_RATIO):
-    """The linear plant x_t = A x + B u, y = C x + D u (u = [beta, beta_t, beta_tt] per flap) with each
-    flap's linear servo beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t appended (no limits).
+    """The linear plant x_t = A x + B u, y = C x + D u (u = [beta, beta_t, beta_tt] per flap, then any
+    further inputs, e.g. the gust velocity w_g) with each flap's linear servo
+    beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t appended (no limits).
 
-    Returns (A_aug, B_aug, C_aug, D_aug): state [x, beta (F), beta_t (F)], input beta_cmd (F, rad).
+    Returns (A_aug, B_aug, C_aug, D_aug): state [x, beta (F), beta_t (F)], inputs [beta_cmd (F, rad),
+    the further inputs unchanged].
     """
     n, F = A.shape[0], len(flaps)
+    B_f, B_rest, D_f, D_rest = B[:, :3 * F], B[:, 3 * F:], D[:, :3 * F], D[:, 3 * F:]
     if F == 0:
-        return A, np.zeros((n, 0)), C, np.zeros((C.shape[0], 0))
+        return A, B_rest, C, D_rest
     w = np.array([f.bandwidth_rad_s for f in flaps])
     act_A = np.block([[np.zeros((F, F)), np.eye(F)], [-np.diag(w**2), -np.diag(2.0 * damping_ratio * w)]])
     act_B = np.vstack([np.zeros((F, F)), np.diag(w**2)])
     # plant input u = [beta, beta_t, beta_tt] = [x1, x2, act_A[F:] x + act_B[F:] cmd]
     u_of_x = np.vstack([np.eye(2 * F), act_A[F:]])
     u_of_cmd = np.vstack([np.zeros((2 * F, F)), act_B[F:]])
-    A_aug = np.block([[A, B @ u_of_x], [np.zeros((2 * F, n)), act_A]])
-    B_aug = np.vstack([B @ u_of_cmd, act_B])
-    return A_aug, B_aug, np.hstack([C, D @ u_of_x]), D @ u_of_cmd
+    A_aug = np.block([[A, B_f @ u_of_x], [np.zeros((2 * F, n)), act_A]])
+    B_aug = np.block([[B_f @ u_of_cmd, B_rest], [act_B, np.zeros((2 * F, B_rest.shape[1]))]])
+    return A_aug, B_aug, np.hstack([C, D_f @ u_of_x]), np.hstack([D_f @ u_of_cmd, D_rest])
