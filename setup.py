@@ -32,6 +32,8 @@ setup(
         "mcap-ros2-support",
         "numba",
         "tqdm",            # progress bars of the long offline runs (wing-sim)
+        "dask[distributed]",  # the study runner (wing_sim.studies): LocalCluster or an existing scheduler
+        "pyarrow",         # study tables in Parquet (also a dependency of rerun-sdk)
         "control",  # python-control: LQG design and margins (wing_sim.control); scipy solvers without slycot
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a

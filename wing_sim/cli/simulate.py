@@ -9,9 +9,11 @@ schedules 'T0:V0,T1:V1,...' (s:m/s, s:rad).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
+from wing_sim.analysis.gust_response import response_peaks
 from wing_sim.cli.common import (
     add_marching_arguments,
     add_model_arguments,
@@ -75,11 +77,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--gust", action="append", default=[], metavar="1cos:amplitude=M/S,gradient=M,start=S",
+                        help="a 1-cos vertical gust (CS-25.341 shape; amplitude U_ds m/s, gradient H m, start s); "
+                             "repeatable")
+    parser.add_argument("--turbulence", metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
+                        help="continuous vertical turbulence (rms m/s, length scale m, noise seed)")
     parser.add_argument("--controller", metavar="FILE.npz",
                         help="a discrete controller (wing-sim control design) in the loop: sensors, one-tick delay, "
                              "actuator as in the node (fixed integrator; --dt must be the controller's step)")
     parser.add_argument("--controller-on", type=float, default=0.0, metavar="T",
-                        help="time the controller is switched on, s (default 0)")
+                        help="time the controller is switched on, s (default 0; negative: never, the same run open loop)")
 
 
 def lco_summary(history, window_fraction: float = 0.25) -> dict:
@@ -90,6 +97,7 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
         return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
     deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
     twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
+    moment = analyze(history.time_s, history.root_bending_moment_nm, window_fraction=window_fraction)
     decayed = bool(twist.decayed and deflection.decayed)
     lco = None
     if history.valid and twist.is_lco and deflection.is_lco:
@@ -102,7 +110,8 @@ def lco_summary(history, window_fraction: float = 0.25) -> dict:
     return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
             "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
             "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms)},
+            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
+                    "root_bending_moment_nm": moment.rms},
             "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
             "frequency_hz": twist.frequency_hz}
 
@@ -150,11 +159,19 @@ def run_with_controller(args, model, speed, limits) -> int:
         raise ValueError("--controller: runs with the fixed integrator of the node only")
     if args.flap != "0":
         raise ValueError("--controller: the controller sets the flap; leave --flap out")
-    if not (math.isfinite(args.controller_on) and args.controller_on >= 0):
-        raise ValueError(f"--controller-on: must be a time >= 0 s, got {args.controller_on}")
+    if not math.isfinite(args.controller_on):
+        raise ValueError(f"--controller-on: must be a time in s (negative: never), got {args.controller_on}")
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.gust_input import GustInput
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
     ctrl = load_controller(args.controller)
+    gust = GustInput(args.dt, parse_turbulence(args.turbulence) if args.turbulence else None,
+                     tuple(parse_gust(text) for text in args.gust))
     sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
-    history = run_closed_loop(sim, ctrl, args.duration, speed, kicks=((0.0, args.kick),), on_time_s=args.controller_on)
+    on = None if args.controller_on < 0 else args.controller_on
+    history = run_closed_loop(sim, ctrl, args.duration, speed, kicks=((0.0, args.kick),), on_time_s=on,
+                              gust=gust if gust.active else None)
     if args.output:
         history.save(args.output)
     summary = lco_summary(history, args.window)
@@ -170,6 +187,9 @@ def run_with_controller(args, model, speed, limits) -> int:
               "flap_limit_rad": limit.tolist(), "flap_rate_limit_rad_s": rate_limit.tolist(),
               "ticks_at_deflection_limit": int(np.sum(np.any(np.abs(history.flap_rad) >= limit, axis=1))),
               "ticks_at_rate_limit": int(np.sum(np.any(np.abs(history.flap_rate_rad_s) >= rate_limit, axis=1))),
+              "rms_root_bending_moment_nm": float(np.sqrt(np.mean(history.sensors[:, 3] ** 2))),
+              "rms_flap_rad": np.sqrt(np.mean(history.flap_rad ** 2, axis=0)).tolist(),
+              "rms_flap_rate_rad_s": np.sqrt(np.mean(history.flap_rate_rad_s ** 2, axis=0)).tolist(),
               "dt_s": args.dt}
     if args.plot:
         _plot_closed_loop(history, args.plot, f"{model.model.name}, U = {result['speed_mps']:g} m/s, controller "
@@ -235,9 +255,16 @@ def run(args) -> int:
         warn_if_heavy(args, tick_s * args.duration / args.dt, f"{args.duration:g} s of simulated time")
     n_flaps = model.n_flaps
     flap_command = (lambda t: np.full(n_flaps, flap(t))) if callable(flap) else np.full(n_flaps, flap)
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    gusts = tuple(parse_gust(text) for text in args.gust)
+    turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
+    if (gusts or turbulence) and args.integrator != "fixed":
+        raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
     history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
                        integrator=args.integrator, dt_s=args.dt, sample_dt_s=args.sample_dt, rtol=args.rtol,
-                       atol=1e-12, limits=limits, min_substeps=args.substeps)
+                       atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
     if args.output:
         history.save(args.output)
     summary = lco_summary(history, args.window)
@@ -247,7 +274,8 @@ def run(args) -> int:
               "integrator": args.integrator, "dt_s": args.dt, "substeps": info["substeps"],
               "h_lambda_max": info["h_lambda_max"], "nonlinear_stiffness": info["nonlinear_stiffness"],
               "nonlinear_inertia": info["nonlinear_inertia"], "kick_tip_velocity_mps": args.kick,
-              "wall_time_s": info["wall_time_s"]}
+              "wall_time_s": info["wall_time_s"], "peaks": response_peaks(history),
+              "gusts": [asdict(g) for g in gusts], "turbulence": asdict(turbulence) if turbulence else None}
     if args.plot:
         label = f"{model.model.name} {model.aero.name} P={args.modes[0]} Q={args.modes[1]}, U = {result['speed_mps']:g} m/s"
         plot_history(history, args.plot, label, args.window)
@@ -259,6 +287,9 @@ def run(args) -> int:
           f"{result['final_time_s']:.3f} s simulated in {info['wall_time_s']:.1f} s")
     if not history.valid:
         print(f"  stopped: {history.reason}")
+    if gusts or turbulence:
+        pk = result["peaks"]
+        print("  peaks: " + ", ".join(f"{name} {pk[name]['min']:.4g}..{pk[name]['max']:.4g}" for name in pk if pk[name]))
     if summary["window_s"] is not None:
         w = summary["window_s"]
         print(f"  settled window {w[0]:.2f}-{w[1]:.2f} s: growth ratio (twist) {summary['growth_ratio']['tip_twist']:.4f}")

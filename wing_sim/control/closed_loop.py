@@ -61,13 +61,14 @@ class ClosedLoopHistory:
 
 
 def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tuple[tuple[float, float], ...] = (),
-                    on_time_s: float = 0.0, noise: SensorNoise = SensorNoise()) -> ClosedLoopHistory:
+                    on_time_s: float | None = 0.0, noise: SensorNoise = SensorNoise(), gust=None) -> ClosedLoopHistory:
     """Run `sim` (a Simulator, from its current state) for duration_s with `controller` in the loop.
 
     airspeed_mps: a number or a function of the time at the start of the tick (s); kicks:
     (time_s, tip velocity m/s) impulses applied before the tick that starts at time_s (a kick at 0
     is applied before the first tick, as the node's ~/kick before it starts); on_time_s: the
-    controller's commands are used from this time on (None: never, an open-loop run).
+    controller's commands are used from this time on (None: never, an open-loop run); gust: a
+    `wing_sim.disturbances.gust_input.GustInput` giving w_g (m/s) per tick (as `simulate`), or None.
     """
     if not math.isclose(controller.dt_s, sim.dt_s, rel_tol=1e-12):
         raise ValueError(f"controller: designed for dt {controller.dt_s} s, the simulator steps {sim.dt_s} s")
@@ -88,7 +89,8 @@ def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tup
         while pending and pending[0][0] <= k:
             sim.kick(pending.pop(0)[1])
         applied = command.copy()
-        if not sim.step(speed(k * dt), applied):
+        U = speed(k * dt)
+        if not sim.step(U, applied, gust.pair(U) if gust is not None else 0.0):
             break
         y = sensors.measure(sim).vector()
         if on_tick is not None and k + 1 >= on_tick:
