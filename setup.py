@@ -19,12 +19,13 @@ setup(
     # config/ (the node's parameter file, the preset wings) as package data of wing_sim.config, found
     # through the import system in any install (wing_sim/presets.py), and as ROS share/ data files
     package_dir={"wing_sim.config": "config"},
-    package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml"]},
+    package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml", "controllers/*.npz", "controllers/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/config/wings", sorted(glob("config/wings/*.yaml"))),
+        (f"share/{PACKAGE}/config/controllers", sorted(glob("config/controllers/*"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=[
