@@ -11,22 +11,13 @@ from __future__ import annotations
 import numpy as np
 
 from wing_sim.cli.common import add_model_arguments, model_from_args, print_json
+from wing_sim.dynamics.actuator import with_actuators
 
 
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
     parser.add_argument("--speed", type=float, required=True, help="airspeed U, m/s")
     parser.add_argument("-o", "--output", required=True, metavar="FILE.npz")
-
-
-def with_actuators(system, flaps):
-    """The plant with each flap's 2nd-order actuator appended (`wing_sim.dynamics.actuator.with_actuators`).
-
-    Inputs of the result: the F flap commands (rad), then the plant's inputs after its 3F flap
-    inputs unchanged (the gust velocity w_g, m/s: its column B_w)."""
-    from wing_sim.dynamics.actuator import with_actuators as augment
-
-    return augment(system.A, system.B, system.C, system.D, flaps)
 
 
 def run(args) -> int:

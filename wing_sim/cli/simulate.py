@@ -14,6 +14,7 @@ from dataclasses import asdict
 import numpy as np
 
 from wing_sim.analysis.gust_response import response_peaks
+from wing_sim.analysis.lco import lco_summary
 from wing_sim.cli.common import (
     add_marching_arguments,
     add_model_arguments,
@@ -26,7 +27,7 @@ from wing_sim.cli.common import (
     warn_if_heavy,
 )
 
-__all__ = ["add_arguments", "run", "parse_schedule", "lco_summary"]
+__all__ = ["add_arguments", "run", "parse_schedule"]
 
 
 def parse_schedule(text: str, name: str):
@@ -87,33 +88,6 @@ def add_arguments(parser) -> None:
                              "actuator as in the node (fixed integrator; --dt must be the controller's step)")
     parser.add_argument("--controller-on", type=float, default=0.0, metavar="T",
                         help="time the controller is switched on, s (default 0; negative: never, the same run open loop)")
-
-
-def lco_summary(history, window_fraction: float = 0.25) -> dict:
-    """INTERFACES.md `simulate --json` block from a TimeHistory: lco (or None), decayed, window, RMS."""
-    from wing_sim.analysis.lco import analyze
-
-    if history.time_s.size < 16:
-        return {"lco": None, "decayed": False, "settled": False, "window_s": None, "rms": None}
-    deflection = analyze(history.time_s, history.tip_deflection_m, window_fraction=window_fraction)
-    twist = analyze(history.time_s, history.tip_twist_rad, window_fraction=window_fraction)
-    moment = analyze(history.time_s, history.root_bending_moment_nm, window_fraction=window_fraction)
-    decayed = bool(twist.decayed and deflection.decayed)
-    lco = None
-    if history.valid and twist.is_lco and deflection.is_lco:
-        lco = {"tip_deflection_amplitude_m": deflection.amplitude,
-               "tip_twist_amplitude_deg": math.degrees(twist.amplitude),
-               "frequency_hz": twist.frequency_hz, "periodic": twist.periodic and deflection.periodic,
-               "period_multiplicity": twist.period_multiplicity,
-               "tip_twist_peak_spread": twist.peak_spread,
-               "spectral_width_hz": twist.spectral_width_hz}
-    return {"lco": lco, "decayed": decayed, "settled": bool(twist.settled and deflection.settled),
-            "growth_ratio": {"tip_deflection": deflection.growth_ratio, "tip_twist": twist.growth_ratio},
-            "window_s": list(twist.window_s),
-            "rms": {"tip_deflection_m": deflection.rms, "tip_twist_deg": math.degrees(twist.rms),
-                    "root_bending_moment_nm": moment.rms},
-            "amplitude": {"tip_deflection_m": deflection.amplitude, "tip_twist_deg": math.degrees(twist.amplitude)},
-            "frequency_hz": twist.frequency_hz}
 
 
 def plot_history(history, path: str, title: str, window_fraction: float = 0.25) -> None:
@@ -233,7 +207,7 @@ def _plot_closed_loop(history, path: str, title: str) -> None:
 
 
 def run(args) -> int:
-    from wing_sim.dynamics.simulator import simulate
+    from wing_sim.dynamics.runs import simulate
 
     limits = marching_limits(args)
     if args.output and not str(args.output).endswith((".csv", ".npz")):
@@ -267,7 +241,8 @@ def run(args) -> int:
                        atol=1e-12, limits=limits, min_substeps=args.substeps, gusts=gusts, turbulence=turbulence)
     if args.output:
         history.save(args.output)
-    summary = lco_summary(history, args.window)
+    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,
+                          history.root_bending_moment_nm)
     info = history.info
     result = {**summary, "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
               "speed_mps": float(history.airspeed_mps[-1]), "modes": list(args.modes), "aero_model": model.aero.name,

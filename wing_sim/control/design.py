@@ -24,7 +24,7 @@ the estimator with the state feedback: x_c = predicted plant state, u = -K x_hat
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -103,7 +103,7 @@ def design_plant(model, airspeed_mps: float, dt_s: float) -> DesignPlant:
     Cz[1, basis.n_bending:n] = basis.tip_theta
     flaps = model.model.flaps
     F = len(flaps)
-    A, B, Cy, Dy = with_actuators(system.A, system.B, Cs, Ds, flaps)
+    A, B, Cy, Dy = with_actuators(replace(system, C=Cs, D=Ds), flaps)
     B, Dy = B[:, :F], Dy[:, :F]              # the flap commands (a gust input, if any, follows them)
     Cz = np.hstack([Cz, np.zeros((2, 2 * F))])
     sampled = control.sample_system(control.ss(A, B, Cy, Dy), dt_s, method="zoh")

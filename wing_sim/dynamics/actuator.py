@@ -1,4 +1,4 @@
-"""Flap actuators: 2nd-order servo with rate limit and saturation, one per flap (MODEL.md §2.4).
+"""Flap actuators: 2nd-order servo with rate limit and saturation, one per flap (docs/model.md).
 
 For each flap, with natural frequency w = Flap.bandwidth_rad_s and damping ratio zeta (0.7):
 
@@ -139,15 +139,16 @@ class FlapActuator:
         return out
 
 
-def with_actuators(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, flaps: tuple[Flap, ...],
-                   damping_ratio: float = ACTUATOR_DAMPING_RATIO):
-    """The linear plant x_t = A x + B u, y = C x + D u (u = [beta, beta_t, beta_tt] per flap, then any
-    further inputs, e.g. the gust velocity w_g) with each flap's linear servo
-    beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t appended (no limits).
+def with_actuators(system, flaps, damping_ratio: float = ACTUATOR_DAMPING_RATIO):
+    """The linear system driven through the servos: (A, B, C, D) with the flap commands (rad) as inputs.
 
-    Returns (A_aug, B_aug, C_aug, D_aug): state [x, beta (F), beta_t (F)], inputs [beta_cmd (F, rad),
-    the further inputs unchanged].
+    Appends [beta, beta_t] per flap with beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t (the
+    linear part of `FlapActuator`, no rate or position limits). system: anything with A, B, C, D
+    (a `LinearSystem`) whose first 3F inputs are [beta, beta_t, beta_tt]; a D that feeds those
+    through (e.g. an accelerometer output) is carried into C and D. Inputs of the result: the F flap
+    commands (rad), then the plant's inputs after its 3F flap inputs unchanged (the gust velocity w_g, m/s).
     """
+    A, B, C, D = system.A, system.B, system.C, system.D
     n, F = A.shape[0], len(flaps)
     B_f, B_rest, D_f, D_rest = B[:, :3 * F], B[:, 3 * F:], D[:, :3 * F], D[:, 3 * F:]
     if F == 0:

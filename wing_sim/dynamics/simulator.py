@@ -1,4 +1,4 @@
-"""Time marching of the aeroelastic wing: the stateful real-time `Simulator` and offline `simulate`.
+"""The stateful fixed-step `Simulator` of the aeroelastic wing (offline runs over it: `wing_sim.dynamics.runs`).
 
 `Simulator` is the library object the ROS node is a thin layer over: every `step(airspeed, flaps)`
 advances the simulated time by exactly dt_s (time_s = ticks * dt_s) with classical RK4, split into
@@ -23,21 +23,17 @@ the moment converges like P^-2 and the shear like P^-1 (test_simulator measures 
 """
 from __future__ import annotations
 
-import csv
 import math
-import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.dynamics.actuator import FlapActuator
-from wing_sim.dynamics.integrators import AeroelasticRHS, StepStability, stable_substeps
+from wing_sim.dynamics.integrators import StepStability, stable_substeps
 from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.structure.beam_modes import bending_shapes, torsion_shapes
 
-__all__ = ["Simulator", "SimState", "ValidityLimits", "TimeHistory", "simulate"]
+__all__ = ["Simulator", "SimState", "ValidityLimits"]
 
 
 @dataclass(frozen=True)
@@ -97,8 +93,7 @@ class Simulator:
         self.dt_s = float(dt_s)
         self.limits = limits
         self.stability_margin = float(stability_margin)
-        self.rhs = AeroelasticRHS(model)  # linearisation for the sub-step sizing, and the reference path
-        self._fast = FastRHS(model)  # the compiled RK4 of every fixed step
+        self.kernel = FastRHS(model)  # the compiled right-hand side and RK4 of every run
         self._inputs: dict[int, np.ndarray] = {}
         self._fractions: dict[int, np.ndarray] = {}  # RK4 input points of a tick, as fractions of dt_s
         self._gust_index = model.gust_input
@@ -114,12 +109,12 @@ class Simulator:
         self._root_shear = -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0]
         self._root_torsion = wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0]
         self._shapes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self.x = np.zeros(self.rhs.n_states)
-        self._u = np.zeros(self.rhs.n_inputs)
+        self.x = np.zeros(model.n_states)
+        self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
+        self._flap_u = self._u[:3 * self.n_flaps]
         self._command = np.zeros(self.n_flaps)
         self._stability_speed = 0.0
         self._size_substeps(float(max_airspeed_mps))
-        self.rhs.set_airspeed(0.0)
         self.reset()
 
     @classmethod
@@ -164,7 +159,7 @@ class Simulator:
 
     @property
     def n_states(self) -> int:
-        return self.rhs.n_states
+        return self.model.n_states
 
     @property
     def time_s(self) -> float:
@@ -176,7 +171,7 @@ class Simulator:
 
     def _size_substeps(self, airspeed_mps: float) -> None:
         speeds = np.linspace(0.0, airspeed_mps, 4)
-        eig = np.concatenate([self.rhs.linear_eigenvalues(u) for u in speeds])
+        eig = np.concatenate([np.linalg.eigvals(self.model.linear_system(u).A) for u in speeds])
         st = stable_substeps(eig, self.dt_s, self.stability_margin)
         if st.substeps < self.min_substeps:
             k = self.min_substeps
@@ -185,7 +180,6 @@ class Simulator:
         self.stability: StepStability = st
         self._h = self.dt_s / self.stability.substeps
         self._stability_speed = airspeed_mps
-        self.rhs.set_airspeed(self.airspeed_mps if hasattr(self, "airspeed_mps") else 0.0)
 
     # -- state changes -----------------------------------------------------------------------------
     def reset(self) -> None:
@@ -199,20 +193,23 @@ class Simulator:
         self.gust_mps = 0.0
         self.valid, self.reason = True, ""
 
-    def kick(self, tip_velocity_mps: float = 0.5) -> None:
+    def kick(self, tip_velocity_mps: float = 0.5, x: np.ndarray | None = None) -> None:
         """Add a first-bending-mode velocity giving the tip an upward velocity of tip_velocity_mps (m/s).
 
         An impulse from rest: the wing then flutters above the flutter speed. Ignored while invalid.
+        x: kick this state vector (its first n_states entries) instead of the simulator's own.
         """
         v = float(tip_velocity_mps)
         if not math.isfinite(v):
             raise ValueError(f"tip_velocity_mps: must be finite, got {tip_velocity_mps!r}")
-        if self.valid:
+        if x is not None:
+            x[self._n] += v / self._tip_phi[0]
+        elif self.valid:
             self.x[self._n] += v / self._tip_phi[0]
 
     def set_state(self, eta=None, eta_d=None, x_a=None) -> None:
         """Overwrite parts of the state (initial conditions for offline runs); checks validity."""
-        n, na = self._n, self.rhs.na
+        n, na = self._n, self.model.n_aero_states
         for value, lo, size, name in ((eta, 0, n, "eta"), (eta_d, n, n, "eta_d"), (x_a, 2 * n, na, "x_a")):
             if value is None:
                 continue
@@ -271,26 +268,26 @@ class Simulator:
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        act, h, u, k = self.actuator, self._h, self._u, self.stability.substeps
+        act, h, k = self.actuator, self._h, self.stability.substeps
         inputs = self._inputs.get(k)
         if inputs is None:
-            inputs = self._inputs[k] = np.zeros((3 * k, self._fast.n_inputs))
+            inputs = self._inputs[k] = np.zeros((3 * k, self.kernel.n_inputs))
         if self.n_flaps > 0 and act.settled_on(self._command):
-            inputs[:] = act.inputs(u)  # servos at rest on their commands: constant inputs
+            inputs[:] = self.inputs()  # servos at rest on their commands: constant inputs
         elif self.n_flaps > 0:  # actuator outputs at the start, middle and end of every sub-step
-            inputs[0] = act.inputs(u)
+            inputs[0] = self.inputs()
             for j in range(k):
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 1] = act.inputs(u)
+                inputs[3 * j + 1] = self.inputs()
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 2] = act.inputs(u)
+                inputs[3 * j + 2] = self.inputs()
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
         if gust.size != 3 * k:  # the sub-step count was re-sized for this airspeed
             gust = self._gust_profile(gust_mps, k)
         inputs[:, self._gust_index] = gust
         self.gust_mps = float(gust[-1])
-        self._fast.step(self.x, U, inputs, self.dt_s, k)
+        self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
         return self._check_validity()
 
@@ -300,7 +297,7 @@ class Simulator:
         (~0.5 s, and ~57 000 Python objects that live on); after that this costs ~20 us. The state,
         time and later results are unchanged (the operands are formed again for the next airspeed)."""
         k = self.stability.substeps
-        self._fast.step(self.x.copy(), self.airspeed_mps, np.zeros((3 * k, self._fast.n_inputs)), 0.0, k)
+        self.kernel.step(self.x.copy(), self.airspeed_mps, np.zeros((3 * k, self.kernel.n_inputs)), 0.0, k)
 
     def advance(self, n_ticks: int, airspeed_mps: float, flap_command_rad: np.ndarray | None = None,
                 gust_mps: float = 0.0) -> bool:
@@ -325,7 +322,7 @@ class Simulator:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
         self.gust_mps = float(self._u[self._gust_index])
-        self._fast.step(self.x, U, self.actuator.inputs(self._u), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self.kernel.step(self.x, U, self.inputs(), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
         self.ticks += n_ticks
         return self._check_validity()
 
@@ -344,7 +341,7 @@ class Simulator:
         self.gust_mps = float(self._u[self._gust_index])
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
-        self._fast.record(self.x, U, self.actuator.inputs(self._u), every * self.dt_s, every * k, out)
+        self.kernel.record(self.x, U, self.inputs(), every * self.dt_s, every * k, out)
         return self._keep_valid(out, every)
 
     def record_gust(self, gust_ticks_mps: np.ndarray, every: int, airspeed_mps: float) -> np.ndarray:
@@ -367,7 +364,7 @@ class Simulator:
         n_samples = (gust.size - 1) // every
         out = np.empty((n_samples, self.n_states))
         self._gust_profile(0.0, k)
-        self._fast.record_gust(self.x, U, self.actuator.inputs(self._u), self._gust_index, gust[:n_samples * every + 1],
+        self.kernel.record_gust(self.x, U, self.inputs(), self._gust_index, gust[:n_samples * every + 1],
                                self._fractions[k], self.dt_s, k, every, out)
         self.gust_mps = float(gust[n_samples * every])
         return self._keep_valid(out, every)
@@ -383,6 +380,11 @@ class Simulator:
         self._check_validity()
         return out
 
+    def inputs(self) -> np.ndarray:
+        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first."""
+        self.actuator.inputs(self._flap_u)
+        return self._u
+
     def _invalid_rows(self, rows: np.ndarray) -> int:
         """Index of the first row outside the validity range (or non-finite), len(rows) if none."""
         P, n, lim = self._P, self._n, self.limits
@@ -393,6 +395,12 @@ class Simulator:
             bad = ~finite | (twist > lim.max_tip_twist_rad) | (deflection > lim.max_tip_deflection_fraction * self._span_m)
         hits = np.flatnonzero(bad)
         return int(hits[0]) if hits.size else rows.shape[0]
+
+    def limit_margins(self, x: np.ndarray) -> tuple[float, float]:
+        """How far state x is inside the validity range: (twist margin rad, deflection margin m), > 0 inside."""
+        P, n, lim = self._P, self._n, self.limits
+        return (lim.max_tip_twist_rad - abs(float(self._tip_theta @ x[P:n])),
+                lim.max_tip_deflection_fraction * self._span_m - abs(float(self._tip_phi @ x[:P])))
 
     def _check_validity(self) -> bool:
         x, P, n = self.x, self._P, self._n
@@ -420,6 +428,10 @@ class Simulator:
         P, n = self._P, self._n
         return (float(self._tip_phi @ x[:P]), float(self._tip_theta @ x[P:n]),
                 float(self._tip_phi @ x[n:n + P]), float(self._tip_theta @ x[n + P:2 * n]))
+
+    def root_bending_moments(self, states: np.ndarray) -> np.ndarray:
+        """Root bending moment EI v''(0) (N m) of each row of states (rows of n_states), as `root_loads`."""
+        return np.asarray(states)[:, :self._P] @ self._root_moment
 
     def root_loads(self, x: np.ndarray | None = None) -> tuple[float, float, float]:
         """(shear N, bending moment N m, torsion N m) at the root, module docstring's convention."""
@@ -457,301 +469,10 @@ class Simulator:
         return s.copy(), phi @ self.x[:P], theta @ self.x[P:n]
 
 
-# ------------------------------------------------------------------------------------------------
-# Offline runs
-# ------------------------------------------------------------------------------------------------
-@dataclass
-class TimeHistory:
-    """A sampled run (SI units). Arrays have one row per sample; `info` records how it was made."""
+def __getattr__(name: str):
+    """`simulate` and `TimeHistory` moved to wing_sim.dynamics.runs; the old import path still works."""
+    if name in ("simulate", "TimeHistory"):
+        from wing_sim.dynamics import runs
 
-    time_s: np.ndarray
-    eta: np.ndarray
-    eta_d: np.ndarray
-    x_a: np.ndarray
-    airspeed_mps: np.ndarray
-    flap_rad: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    tip_deflection_rate_mps: np.ndarray
-    tip_twist_rate_rad_s: np.ndarray
-    mode_names: tuple[str, ...]
-    valid: bool = True
-    reason: str = ""
-    info: dict = field(default_factory=dict)
-    gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
-    root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, gust velocity and root bending moment (when
-        recorded), flaps, modal amplitudes and rates, each name ending in its unit as in `wing-sim bag csv`
-        (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
-        cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
-                "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
-                "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
-        for name in ("gust_mps", "root_bending_moment_nm"):
-            if getattr(self, name) is not None:
-                cols["gust_velocity_mps" if name == "gust_mps" else name] = getattr(self, name)
-        for f in range(self.flap_rad.shape[1]):
-            cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
-        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
-        return cols
-
-    def save(self, path: str) -> None:
-        """Write .csv (columns above, with a header) or .npz (columns plus x_a and info)."""
-        cols = self.columns()
-        if str(path).endswith(".npz"):
-            np.savez_compressed(path, x_a=self.x_a, mode_names=np.array(self.mode_names), valid=self.valid,
-                                reason=self.reason, info=np.array(repr(self.info)), **cols)
-        elif str(path).endswith(".csv"):
-            with open(path, "w", newline="") as fh:
-                writer = csv.writer(fh)
-                writer.writerow(cols)
-                writer.writerows(np.column_stack(list(cols.values())).tolist())
-        else:
-            raise ValueError(f"output: expected a .csv or .npz file name, got {path!r}")
-
-
-def _constant(value) -> Callable[[float], object]:
-    f = lambda t: value
-    f.constant = True  # lets the fixed-step run batch ticks into one compiled call
-    return f
-
-
-def _as_function(value, name: str, size: int | None = None) -> Callable[[float], object]:
-    if callable(value):
-        return value
-    if size is None:
-        v = float(value)
-        if not math.isfinite(v) or v < 0:
-            raise ValueError(f"{name}: must be finite and non-negative, got {value!r}")
-        return _constant(v)
-    return _constant(np.zeros(size) if value is None else np.broadcast_to(np.asarray(value, float), (size,)).copy())
-
-
-def simulate(model, duration_s: float, airspeed_mps, flap_command_rad=None, kick_tip_velocity_mps: float = 0.5,
-             kicks: tuple[tuple[float, float], ...] = (), eta0=None, integrator: str = "fixed", dt_s: float = 0.001,
-             sample_dt_s: float = 0.005, limits: ValidityLimits = ValidityLimits(), method: str = "DOP853",
-             rtol: float = 1e-10, atol: float = 1e-12, min_substeps: int = 1, gusts=(),
-             turbulence=None) -> TimeHistory:
-    """Time response of `model` over [0, duration_s] (SI units), sampled every sample_dt_s.
-
-    airspeed_mps: a number or a function of time t (s); flap_command_rad: None, a (F,) array or a
-    function of t giving one; kick_tip_velocity_mps: the initial perturbation (tip velocity through
-    the first bending mode, `Simulator.kick`); kicks: further (time_s, tip_velocity_mps) impulses;
-    eta0: an initial displacement (n,) instead of/with the kick; min_substeps: RK4 sub-steps per dt_s
-    at least (fixed integrator); gusts: `OneMinusCosineGust`s, turbulence: a `TurbulenceSpec` or None
-    (wing_sim.disturbances; w_g sampled at the ticks and linearly interpolated within each, as in the
-    node, fixed integrator only).
-    integrator 'fixed': the `Simulator` (RK4, dt_s; airspeed and flap command sampled at mid-tick and
-    held over the tick, the command through the discrete actuators); 'reference': solve_ivp (method,
-    rtol, atol) on the wing together with the continuous-time actuator law
-    (`FlapActuator.derivative`), airspeed and command evaluated at every solver time.
-    The run stops early (valid = False) when the state leaves the validity limits.
-    """
-    if not (duration_s > 0 and math.isfinite(duration_s)):
-        raise ValueError(f"duration_s: must be positive, got {duration_s!r}")
-    if integrator not in ("fixed", "reference"):
-        raise ValueError(f"integrator: expected 'fixed' or 'reference', got {integrator!r}")
-    if not (sample_dt_s > 0 and dt_s > 0):
-        raise ValueError(f"sample_dt_s / dt_s: must be positive, got {sample_dt_s!r}, {dt_s!r}")
-    every = max(1, int(round(sample_dt_s / dt_s)))
-    if abs(every * dt_s - sample_dt_s) > 1e-9 * sample_dt_s:
-        raise ValueError(f"sample_dt_s: must be a multiple of dt_s ({dt_s} s), got {sample_dt_s}")
-    sim = Simulator(model, dt_s=dt_s, limits=limits, min_substeps=min_substeps)
-    speed = _as_function(airspeed_mps, "airspeed_mps")
-    flaps = _as_function(flap_command_rad, "flap_command_rad", sim.n_flaps)
-    n_ticks = int(round(duration_s / dt_s))
-    kick_ticks = sorted((int(round(t / dt_s)), float(v)) for t, v in kicks)
-    if eta0 is not None:
-        sim.set_state(eta=eta0)
-    sim.kick(kick_tip_velocity_mps)
-    start = time.perf_counter()
-    gust_input = GustInput(dt_s, turbulence, gusts)
-    if gust_input.active and integrator != "fixed":
-        raise ValueError("gusts / turbulence: need the fixed-step integrator (w_g is given per tick)")
-    if gust_input.active:
-        history = _run_gust(sim, n_ticks, every, speed, flaps, kick_ticks, gust_input)
-    elif integrator == "fixed":
-        history = _run_fixed(sim, n_ticks, every, speed, flaps, kick_ticks)
-    else:
-        history = _run_reference(sim, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol)
-    history.info.update(integrator=integrator, dt_s=dt_s, sample_dt_s=every * dt_s, duration_s=n_ticks * dt_s,
-                        substeps=sim.substeps, h_lambda_max=sim.stability.h_lambda_max,
-                        lambda_max_abs=sim.stability.lambda_max_abs, wall_time_s=time.perf_counter() - start,
-                        kick_tip_velocity_mps=kick_tip_velocity_mps,
-                        nonlinear_stiffness=bool(model.nonlinear is not None and model.nonlinear.stiffness),
-                        nonlinear_inertia=bool(model.nonlinear is not None and model.nonlinear.inertia))
-    return history
-
-
-def _history(sim: Simulator, times, states, speeds, flaps, valid, reason, gust=None) -> TimeHistory:
-    X = np.array(states).reshape(len(times), -1)
-    n, P = sim._n, sim._P
-    tip = np.array([sim.tip(x) for x in X]).reshape(len(times), 4)
-    return TimeHistory(time_s=np.array(times), eta=X[:, :n], eta_d=X[:, n:2 * n], x_a=X[:, 2 * n:],
-                       airspeed_mps=np.array(speeds), flap_rad=np.array(flaps).reshape(len(times), sim.n_flaps),
-                       tip_deflection_m=tip[:, 0], tip_twist_rad=tip[:, 1], tip_deflection_rate_mps=tip[:, 2],
-                       tip_twist_rate_rad_s=tip[:, 3], mode_names=sim.mode_names, valid=valid, reason=reason,
-                       gust_mps=None if gust is None else np.array(gust, dtype=float),
-                       root_bending_moment_nm=X[:, :P] @ sim._root_moment)
-
-
-def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: GustInput,
-              chunk_ticks: int = 200_000) -> TimeHistory:
-    """_run_fixed with a vertical gust: w_g from `gust` at the ticks. Constant airspeed and command:
-    stretches between kicks in compiled calls (`Simulator.record_gust`, the same arithmetic as
-    tick-by-tick `step`s, validity checked on the samples); otherwise tick by tick."""
-    dt = sim.dt_s
-    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], []
-    times, states, speeds, flap_log, w_log = logs
-    pending = list(kick_ticks)
-    batched = getattr(speed, "constant", False) and getattr(flaps, "constant", False)
-    k = 0
-    while k < n_ticks and sim.valid:
-        while pending and pending[0][0] <= k:
-            sim.kick(pending.pop(0)[1])
-        U = float(speed((k + 0.5) * dt))
-        if not w_log:
-            w_log.append(float(gust.series(0, U)[0]))
-        if batched and k % every == 0 and sim.actuator.settled_on(np.asarray(flaps(0.0), float)):
-            stop = min(n_ticks, pending[0][0] if pending else n_ticks, k + chunk_ticks)
-            n = (stop - k) // every * every
-            if n > 0:
-                w = gust.series(n, U)
-                block = sim.record_gust(w, every, U)
-                for j, row in enumerate(block):
-                    times.append((k + (j + 1) * every) * dt), states.append(row), speeds.append(U)
-                    flap_log.append(sim.actuator.beta.copy()), w_log.append(float(w[(j + 1) * every]))
-                k += n
-                continue
-        if not sim.step(U, flaps((k + 0.5) * dt), gust.pair(U)):
-            break
-        k += 1
-        if k % every == 0:
-            times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(U)
-            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps)
-    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
-
-
-def _run_fixed(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks) -> TimeHistory:
-    dt = sim.dt_s
-    times, states, speeds, flap_log = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()]
-    pending = list(kick_ticks)
-    if getattr(speed, "constant", False) and getattr(flaps, "constant", False):
-        return _run_fixed_batched(sim, n_ticks, every, speed(0.0), flaps(0.0), pending, (times, states, speeds, flap_log))
-    for k in range(n_ticks):
-        while pending and pending[0][0] <= k:
-            sim.kick(pending.pop(0)[1])
-        t_mid = (k + 0.5) * dt
-        if not sim.step(speed(t_mid), flaps(t_mid)):
-            break
-        if sim.ticks % every == 0:
-            times.append(sim.time_s)
-            states.append(sim.x.copy())
-            speeds.append(sim.airspeed_mps)
-            flap_log.append(sim.actuator.beta.copy())
-    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason)
-
-
-def _run_fixed_batched(sim: Simulator, n_ticks, every, speed, flaps, pending, logs) -> TimeHistory:
-    """_run_fixed for constant airspeed and command: whole stretches between kicks in one compiled call.
-
-    The kernel records the state every `every` ticks; validity is then checked on the samples (the
-    run is held at the first invalid one, as `_run_fixed` would be within `every` ticks). The same
-    arithmetic as tick-by-tick stepping while the servos rest on their command.
-    """
-    times, states, speeds, flap_log = logs
-    k = 0
-    while k < n_ticks and sim.valid:
-        while pending and pending[0][0] <= k:
-            sim.kick(pending.pop(0)[1])
-        if not sim.actuator.settled_on(np.asarray(flaps, float)) or k % every:
-            stop = min(n_ticks, (k // every + 1) * every)  # servos still moving: tick by tick to the next sample
-            if not sim.advance(stop - k, speed, flaps):
-                break
-            k = stop
-            if sim.ticks % every == 0:
-                times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(sim.airspeed_mps)
-                flap_log.append(sim.actuator.beta.copy())
-            continue
-        stop = min(n_ticks, pending[0][0] if pending else n_ticks)
-        n_samples = (stop - k) // every
-        if n_samples == 0:
-            sim.advance(stop - k, speed, flaps)
-            k = stop
-            continue
-        block = sim.record(n_samples, every, speed)
-        for row in block:
-            times.append((k + every) * sim.dt_s)
-            states.append(row)
-            speeds.append(sim.airspeed_mps)
-            flap_log.append(sim.actuator.beta.copy())
-            k += every
-        if not sim.valid:
-            break
-    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason)
-
-
-def _run_reference(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, method, rtol, atol) -> TimeHistory:
-    dt, rhs, act = sim.dt_s, sim.rhs, sim.actuator
-    F, N = sim.n_flaps, sim.n_states
-    forcing = np.zeros(rhs.n + rhs.na)
-    u = np.zeros(rhs.n_inputs)
-    P, n = sim._P, sim._n
-
-    def fun(t, y):  # y = [x (aeroelastic), beta (F), beta_t (F)]: the actuators integrated with the wing
-        rhs.set_airspeed(float(speed(t)))
-        out = np.empty_like(y)
-        if F:
-            servo = act.derivative(y[N:N + F], y[N + F:], np.asarray(flaps(t), float).reshape(-1))
-            u[:F], u[F:2 * F], u[2 * F:3 * F] = y[N:N + F], servo[:F], servo[F:]
-            rhs.input_forcing(u, forcing)
-            out[N:] = servo
-        rhs.evaluate(y[:N], forcing, out[:N])
-        return out
-
-    lim = sim.limits
-    twist_event = lambda t, x: lim.max_tip_twist_rad - abs(sim._tip_theta @ x[P:n])
-    deflection_event = lambda t, x: lim.max_tip_deflection_fraction * sim._span_m - abs(sim._tip_phi @ x[:P])
-    for event in (twist_event, deflection_event):
-        event.terminal = True
-    sample_ticks = np.arange(0, n_ticks + 1, every)
-    boundaries = [k for k, _ in kick_ticks if 0 < k < n_ticks] + [n_ticks]
-    kicks = dict(kick_ticks)
-    x = np.concatenate([sim.x, act.beta, act.beta_t])
-    if 0 in kicks:
-        x[n] += kicks[0] / sim._tip_phi[0]
-    times, states = [], []
-    lo, nfev, valid, reason = 0, 0, True, ""
-    from scipy.integrate import solve_ivp
-
-    for hi in boundaries:
-        ticks = sample_ticks[(sample_ticks >= lo) & (sample_ticks <= hi)]
-        sol = solve_ivp(fun, (lo * dt, hi * dt), x, method=method, t_eval=ticks * dt, rtol=rtol, atol=atol,
-                        events=(twist_event, deflection_event))
-        nfev += sol.nfev
-        if sol.status == -1:
-            valid, reason = False, f"reference integrator ({method}) failed: {sol.message}"
-        keep = slice(None) if not times or sol.t.size == 0 or sol.t[0] > times[-1] else slice(1, None)
-        times.extend(sol.t[keep])
-        states.extend(sol.y.T[keep])
-        if sol.status == 1:
-            valid = False
-            which = "tip twist" if sol.t_events[0].size else "tip deflection"
-            t_end = (sol.t_events[0] if sol.t_events[0].size else sol.t_events[1])[0]
-            reason = f"{which} beyond the third-order model's validity limit at t = {t_end:.3f} s"
-        if not valid:
-            break
-        x = sol.y[:, -1].copy()
-        if hi in kicks and hi < n_ticks:
-            x[n] += kicks[hi] / sim._tip_phi[0]
-        lo = hi
-    speeds = [float(speed(t)) for t in times]
-    states = np.array(states).reshape(len(times), N + 2 * F)
-    history = _history(sim, times, states[:, :N], speeds, states[:, N:N + F], valid, reason)
-    history.info.update(nfev=nfev, method=method, rtol=rtol, atol=atol)
-    return history
+        return getattr(runs, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
