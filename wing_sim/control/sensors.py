@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wing_sim.dynamics.integrators import AeroelasticRHS
+from wing_sim.dynamics.kernel import FastRHS
 from wing_sim.structure.beam_modes import bending_shapes
 
 __all__ = ["SENSOR_NAMES", "SensorNoise", "SensorReading", "SensorModel"]
@@ -83,8 +83,7 @@ class SensorModel:
         self._tip_phi, self._tip_theta = basis.tip_phi.copy(), basis.tip_theta.copy()
         self._tip_slope = bending_shapes(np.array([L]), L, self._P, 1)[0]
         self._root_moment = model.model.ei_flap_n_m2 * bending_shapes(np.zeros(1), L, self._P, 2)[0]
-        self._rhs = AeroelasticRHS(model)
-        self._forcing = np.zeros(self._rhs.n + self._rhs.na)
+        self._rhs = FastRHS(model)               # the compiled right-hand side the Simulator steps
         self._xdot = np.zeros(self._rhs.n_states)
         self._u = np.zeros(self._rhs.n_inputs)
         self._gust_index = getattr(model, "gust_input", None)
@@ -97,9 +96,7 @@ class SensorModel:
 
     def tip_acceleration(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray) -> float:
         """v_tt at the tip (m/s^2) of state x at airspeed U with inputs u = [beta, beta_t, beta_tt (3F), w_g m/s]."""
-        rhs = self._rhs
-        rhs.set_airspeed(airspeed_mps)
-        rhs.evaluate(x, rhs.input_forcing(u, self._forcing), self._xdot)
+        self._rhs.derivative(x, airspeed_mps, u, self._xdot)
         n, P = self._n, self._P
         return float(self._tip_phi @ self._xdot[n:n + P])
 
