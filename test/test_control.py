@@ -7,6 +7,7 @@ nonlinear closed loop at a tiny kick against the linear discrete prediction.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -124,3 +125,18 @@ def test_36_mps_kick_decays_closed_loop_inside_the_limits(sim_factory, controlle
     last = history.time_s > 9.0
     assert np.degrees(np.abs(history.tip_twist_rad[last])).max() < 0.01 * 7.9
     assert np.abs(history.flap_rad).max() < 0.35 and np.abs(history.flap_rate_rad_s).max() < 5.0
+
+
+def test_simulate_cli_with_the_shipped_controller(capsys):
+    """`wing-sim simulate --controller`: the shipped file in the loop, JSON with the flap peaks; bad use refused."""
+    import json
+
+    from wing_sim.cli.main import main
+
+    controller = str(Path(__file__).resolve().parent.parent / "config" / "controllers" / "flutter_lqg_36.npz")
+    assert main(["simulate", "--speed", "36", "--duration", "0.5", "--controller", controller, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["valid"] and 0 < out["peak_flap_rad"][0] < 0.35 and out["ticks_at_deflection_limit"] == 0
+    assert out["rms_root_bending_moment_nm"] > 0
+    assert main(["simulate", "--controller", controller, "--flap", "0.1"]) == 2
+    assert "--controller" in capsys.readouterr().err

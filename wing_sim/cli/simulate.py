@@ -148,7 +148,8 @@ def run_with_controller(args, model, speed, limits) -> int:
                               gust=gust if gust.active else None)
     if args.output:
         history.save(args.output)
-    summary = lco_summary(history, args.window)
+    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,
+                          history.sensors[:, 3])
     twist_deg = np.degrees(np.abs(history.tip_twist_rad))
     last = history.time_s >= history.time_s[-1] - 1.0
     limit, rate_limit = sim.actuator.limit_rad, sim.actuator.rate_limit_rad_s
