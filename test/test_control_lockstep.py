@@ -36,7 +36,7 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
         assert probe.wait_for(lambda: probe.node.count_subscribers(fq(topics.TIP_IMU)) >= 1
                               and probe.node.count_publishers(fq(topics.CONTROL_SURFACES_STAMPED)) >= 1, 30.0), \
             ctrl.read_output()
-        time.sleep(1.0)                                   # let the wing node match the controller's publisher too
+        time.sleep(3.0)                                   # let the wing node match the controller's publisher too
         for client, request in ((probe.kick, Trigger.Request()), (probe.pause, SetBool.Request(data=False))):
             future = client.call_async(request)
             assert probe.wait_for(future.done, 10.0) and future.result().success
@@ -53,7 +53,7 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
     got = np.array([(s.time_s, s.tip_twist_rad, s.tip_deflection_m) for s in tips])
     offline = run_closed_loop(Simulator.from_params(), load_controller(str(CONTROLLER)), DURATION_S, 36.0,
                               kicks=((0.0, 0.5),))
-    assert diag.number("lockstep_timeouts") == 0
+    assert diag.number("lockstep_timeouts") == 0, (node.read_output(), ctrl.read_output())
     assert np.allclose(got[:, 0], offline.time_s[:ticks], rtol=0, atol=1e-9)
     assert np.max(np.abs(got[:, 1] - offline.tip_twist_rad[:ticks])) < 1e-9
     assert np.max(np.abs(got[:, 2] - offline.tip_deflection_m[:ticks])) < 1e-9
