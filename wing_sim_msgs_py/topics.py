@@ -12,8 +12,8 @@ __all__ = [
     "NODE_NAME", "CONTROLLER_NODE_NAME", "FRAME_ROOT", "FRAME_TIP", "TIP_IMU", "CONTROL_SURFACES_STAMPED", "ENABLE",
     "TIP_JOINTS", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
-    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK",
-    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS",
+    "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "RECORDER_PROGRESS",
+    "SUBSCRIPTIONS", "PUBLICATIONS", "SERVICES", "RECORDED_TOPICS", "PER_TICK_TOPICS",
     "modal_joint_names", "input_joint_names", "flap_joint_names", "fully_qualified", "resolved_names",
 ]
 
@@ -72,12 +72,18 @@ PAUSE = Endpoint("~/pause", "std_srvs/srv/SetBool", doc="data=true pauses steppi
 KICK = Endpoint("~/kick", "std_srvs/srv/Trigger", doc="tip-velocity impulse of kick_tip_velocity m/s")
 ENABLE = Endpoint("~/enable", "std_srvs/srv/SetBool",
                   doc="wing_sim_controller: data=true closes the loop (state reset), false sends zero commands")
+RECORDER_PROGRESS = Endpoint("~/recorder_progress", "sensor_msgs/msg/TimeReference", "progress",
+                             "published by each wing_sim_recorder: time_ref = simulated time up to which every "
+                             "per-tick topic is written to its bag, source = the recorder's node name; "
+                             "header.frame_id 'waiting' before anything is written (the node's backpressure)")
 
 SUBSCRIPTIONS = (AIRSPEED, CONTROL_SURFACES, CONTROL_SURFACES_STAMPED)
 PUBLICATIONS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, TIP_IMU, WING_SHAPE, APPLIED_INPUTS, DIAGNOSTICS, CLOCK)
 SERVICES = (RESET, PAUSE, KICK)
 RECORDED_TOPICS = SUBSCRIPTIONS + PUBLICATIONS
 """What a recording of a run holds: the commands and everything the node publishes."""
+PER_TICK_TOPICS = (TIP_STATE, MODAL_STATE, TIP_POSE, ROOT_LOADS, APPLIED_INPUTS, CLOCK)
+"""Topics published on every (state_decimation-th) tick: what a recorder's progress report covers."""
 
 
 def modal_joint_names(n_bending: int, n_torsion: int) -> list[str]:
