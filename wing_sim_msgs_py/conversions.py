@@ -104,8 +104,8 @@ def control_surfaces_from_msg(msg: Float64MultiArray) -> np.ndarray:
 def control_surfaces_stamped_msg(time_s, flap_rad) -> JointState:
     """~/control_surfaces_stamped: joints flap_1..F, position = command (rad), stamped with the time
     (s) of the measurement the command answers; velocity and effort zeros."""
-    data = _floats(flap_rad)
-    return _joint_state(time_s, topics.flap_joint_names(len(data)), data, np.zeros(len(data)))
+    data = layouts.floats(flap_rad)
+    return layouts.joint_state(_RCLPY, time_s, topics.flap_joint_names(len(data)), data, np.zeros(len(data)))
 
 
 def control_surfaces_stamped_from_msg(msg: JointState) -> tuple[float, np.ndarray]:
@@ -219,8 +219,8 @@ def tip_imu_msg(time_s, linear_acceleration_mps2, angular_velocity_rad_s, tip_tw
     msg.header.frame_id = topics.FRAME_TIP
     half = -0.5 * float(tip_twist_rad)
     msg.orientation.y, msg.orientation.w = math.sin(half), math.cos(half)
-    a = _floats(linear_acceleration_mps2, 3, "linear_acceleration_mps2")
-    w = _floats(angular_velocity_rad_s, 3, "angular_velocity_rad_s")
+    a = layouts.floats(linear_acceleration_mps2, 3, "linear_acceleration_mps2")
+    w = layouts.floats(angular_velocity_rad_s, 3, "angular_velocity_rad_s")
     msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = a
     msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = w
     msg.linear_acceleration_covariance = [float(acceleration_variance) if i % 4 == 0 else 0.0 for i in range(9)]
