@@ -91,6 +91,11 @@ end = time.monotonic() + 120
 while latest[0] < float(sys.argv[1]) and time.monotonic() < end:   # simulated seconds
     rclpy.spin_once(n, timeout_sec=0.05)
 call(pause, SetBool.Request(data=True))
+from wing_sim.ros.demo import _TailWatch      # wait until the recorder has written the node's last tick
+from rclpy.executors import SingleThreadedExecutor
+ex = SingleThreadedExecutor()
+ex.add_node(n)
+assert _TailWatch(n, topics.fully_qualified).wait(ex, 60.0), 'recorder did not catch up'
 print('paused', flush=True)
 """
 
@@ -134,6 +139,27 @@ def test_simulate_bag_equals_node_and_recorder(tmp_path, spawn_python):
         for a, b in zip(ours, theirs):
             _same(a, b, name)
     first = next(msg for _, _, _, msg in read_messages(node_bag, [topics.fully_qualified(topics.APPLIED_INPUTS)]))
-    assert list(first.position)[-1] == 0.5          # the kick went into the first tick on both sides
+    from wing_sim_msgs_py import conversions as cv
+
+    assert cv.applied_inputs_from_msg(first).kick_mps == 0.5     # the kick went into the first tick on both sides
     print(f"simulate --bag vs node + recorder: {n_ticks} ticks, {len(compared)} topics equal to 1e-12; "
           f"node bag topics {sorted(node_summary)}; model bag topics {sorted(model_summary)}")
+
+
+def test_simulate_and_sweep_write_the_same_bag_for_the_same_run(tmp_path, capsys):
+    """`simulate --bag` and `sweep --bag` at one airspeed write bags with the same tip_state values;
+    every tick is there (0.3 s at 1 kHz)."""
+    from wing_sim.bags.tools import read_messages
+    from wing_sim.cli.main import main
+
+    assert main(["simulate", "--speed", "33", "--duration", "0.3", "--bag", str(tmp_path / "sim")]) == 0
+    assert main(["sweep", "--speeds", "33", "--duration", "0.3", "--jobs", "1", "--bag", str(tmp_path / "sweep")]) == 0
+    capsys.readouterr()
+    tip = topics.fully_qualified(topics.TIP_STATE)
+    a = [m for _, _, _, m in read_messages(tmp_path / "sim", [tip])]
+    b = [m for _, _, _, m in read_messages(tmp_path / "sweep" / "run000_33.00mps", [tip])]
+    assert len(a) == len(b) == 300
+    for x, y in zip(a, b):
+        _same(x, y)
+    assert main(["sweep", "--speeds", "33", "--duration", "0.3", "--bag", str(tmp_path / "sweep")]) == 2
+    assert "--bag" in capsys.readouterr().err
