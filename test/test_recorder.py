@@ -142,7 +142,7 @@ def test_resolve_topics_names_and_errors():
                                        "/diagnostics", "/clock"]
     assert [s.type for s in specs][:2] == ["sensor_msgs/msg/JointState"] * 2
     everything = resolve_topics(None, node_name="left_wing", namespace="/plane")
-    assert len(everything) == 14 and "/plane/left_wing/tip_state" in [s.name for s in everything]   # 4 commands + 10 outputs
+    assert len(everything) == 13 and "/plane/left_wing/tip_state" in [s.name for s in everything]   # 4 commands + 9 outputs
     assert "/plane/left_wing/gust" in [s.name for s in everything]
     assert "/clock" in [s.name for s in everything] and "/diagnostics" in [s.name for s in everything]
     with pytest.raises(ValueError, match="topics: 'tip_stat' is not a wing_sim topic"):
