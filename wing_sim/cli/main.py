@@ -1,5 +1,5 @@
 """`wing-sim`: offline analyses on the model library (modes, flutter, linearize, simulate, sweep, flutter-map,
-monte-carlo, gust, lift, bag).
+monte-carlo, gust, lift, bag, control).
 
 Each subcommand lives in wing_sim/cli/<name>.py with `add_arguments(parser)` and `run(args) -> int`.
 Errors (bad wing files, bad options) print one line `wing-sim: error: ...` and exit non-zero.
@@ -26,6 +26,7 @@ COMMANDS = {
     "gust": "linear gust response: frequency response to w_g, RMS in turbulence (PSD method)",
     "lift": "unsteady lift distributions of a wing in prescribed harmonic motion, 2D vs 3D",
     "bag": "recorded runs: info, csv, rrd, analyze, recover",
+    "control": "flutter-suppression controller: design (LQG, python-control), analyze (closed loop vs airspeed)",
 }
 
 

@@ -143,22 +143,22 @@ def with_actuators(system, flaps, damping_ratio: float = ACTUATOR_DAMPING_RATIO)
     """The linear system driven through the servos: (A, B, C, D) with the flap commands (rad) as inputs.
 
     Appends [beta, beta_t] per flap with beta_tt = w^2 (beta_cmd - beta) - 2 zeta w beta_t (the
-    linear part of `FlapActuator`, no rate or position limits). system: a `LinearSystem` whose
-    first 3F inputs are [beta, beta_t, beta_tt]. Inputs of the result: the F flap commands (rad),
-    then the plant's inputs after its 3F flap inputs unchanged (the gust velocity w_g, m/s).
+    linear part of `FlapActuator`, no rate or position limits). system: anything with A, B, C, D
+    (a `LinearSystem`) whose first 3F inputs are [beta, beta_t, beta_tt]; a D that feeds those
+    through (e.g. an accelerometer output) is carried into C and D. Inputs of the result: the F flap
+    commands (rad), then the plant's inputs after its 3F flap inputs unchanged (the gust velocity w_g, m/s).
     """
-    A, C = system.A, system.C
+    A, B, C, D = system.A, system.B, system.C, system.D
     n, F = A.shape[0], len(flaps)
-    B, B_rest = system.B[:, :3 * F], system.B[:, 3 * F:]
+    B_f, B_rest, D_f, D_rest = B[:, :3 * F], B[:, 3 * F:], D[:, :3 * F], D[:, 3 * F:]
     if F == 0:
-        return A, B_rest, C, np.zeros((C.shape[0], B_rest.shape[1]))
+        return A, B_rest, C, D_rest
     w = np.array([f.bandwidth_rad_s for f in flaps])
     act_A = np.block([[np.zeros((F, F)), np.eye(F)], [-np.diag(w**2), -np.diag(2.0 * damping_ratio * w)]])
     act_B = np.vstack([np.zeros((F, F)), np.diag(w**2)])
     # plant input u = [beta, beta_t, beta_tt] = [x1, x2, act_A[F:] x + act_B[F:] cmd]
-    u_of_x = np.vstack([np.hstack([np.eye(F), np.zeros((F, F))]), np.hstack([np.zeros((F, F)), np.eye(F)]), act_A[F:]])
+    u_of_x = np.vstack([np.eye(2 * F), act_A[F:]])
     u_of_cmd = np.vstack([np.zeros((2 * F, F)), act_B[F:]])
-    A_aug = np.block([[A, B @ u_of_x], [np.zeros((2 * F, n)), act_A]])
-    B_aug = np.hstack([np.vstack([B @ u_of_cmd, act_B]), np.vstack([B_rest, np.zeros((2 * F, B_rest.shape[1]))])])
-    C_aug = np.hstack([C, np.zeros((C.shape[0], 2 * F))])
-    return A_aug, B_aug, C_aug, np.zeros((C.shape[0], B_aug.shape[1]))
+    A_aug = np.block([[A, B_f @ u_of_x], [np.zeros((2 * F, n)), act_A]])
+    B_aug = np.block([[B_f @ u_of_cmd, B_rest], [act_B, np.zeros((2 * F, B_rest.shape[1]))]])
+    return A_aug, B_aug, np.hstack([C, D_f @ u_of_x]), np.hstack([D_f @ u_of_cmd, D_rest])

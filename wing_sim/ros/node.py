@@ -35,18 +35,27 @@ from rclpy.callback_groups import CallbackGroup
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import SetBool, Trigger
 
+from wing_sim.control.sensors import SensorModel
+from wing_sim.disturbances.discrete import OneMinusCosineGust
+from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
-from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, slew
+from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     AERO_MODELS,
     PARAMETER_TABLE,
     REBUILD_PARAMETERS,
+    TURBULENCE_MODES,
+    TURBULENCE_PARAMETERS,
     build_simulator,
     linear_stability_speeds,
+    sensor_noise,
+    turbulence_spec,
     validate_parameters,
 )
 from wing_sim_msgs_py import conversions as cv
@@ -137,6 +146,10 @@ class WingSimNode(Node):
         self._error: str | None = None
         self._kick_pending = 0.0
         self._stop = False
+        self.lockstep_timeouts = 0               # lockstep waits that ended without the command
+        self._lockstep_since: float | None = None
+        self._published_wall: dict[int, float] = {}   # tick -> wall time its state was published
+        self._latency_stats = RingStats()
         self.refused: str | None = None               # why run() gave up at start-up (duplicate name)
         self.duplicate: str | None = None             # another node of this name seen (its diagnostics)
         self._fqn = self.get_fully_qualified_name()
@@ -157,11 +170,20 @@ class WingSimNode(Node):
                                       callback_group=polled), self._on_airspeed, "dropped_airspeed", SequenceGaps()),
             (self.create_subscription(Float64MultiArray, topics.CONTROL_SURFACES.name, self._on_control_surfaces,
                                       qos.profile(topics.CONTROL_SURFACES), callback_group=polled),
-             self._on_control_surfaces, "dropped_flaps", SequenceGaps())]
+             self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
+            (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
+                                      callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
+        # a controller's stamped commands wake the executor (not polled): lockstep waits on them
+        self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name, self._on_control_surfaces_stamped,
+                                 qos.profile(topics.CONTROL_SURFACES_STAMPED))
+        self._recorders = RecorderProgress()
+        self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
         self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
+        self.create_service(Trigger, topics.TRIGGER_GUST.name, self._on_trigger_gust, qos_profile=service_qos)
         self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
                                  self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -184,6 +206,8 @@ class WingSimNode(Node):
                 d.additional_constraints = "two values, 0 <= min < max, m/s"
             if name == "aero_model":
                 d.additional_constraints = "one of " + ", ".join(AERO_MODELS)
+            if name == "turbulence_model":
+                d.additional_constraints = "one of " + ", ".join(TURBULENCE_MODES)
             self.declare_parameter(name, default, d)
 
     def _parameter_values(self) -> dict:
@@ -229,11 +253,16 @@ class WingSimNode(Node):
             self.get_logger().warning(f"parameter change refused: {reason}")
             return SetParametersResult(successful=False, reason=reason)
         self._values = new
+        if changed & set(TURBULENCE_PARAMETERS):   # the generator restarts from its seed at this tick
+            self._gust_input = GustInput(1.0 / new["rate_hz"], turbulence_spec(new), self._gust_input.gusts)
         if changed & {"real_time_factor", "max_catchup_ticks", "rate_hz"}:
             old = self._pacer
             self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
             self._pacer.overruns, self._pacer.resyncs = old.overruns, old.resyncs
             self._pacer.anchor(time.monotonic(), self._ticks)
+        if changed & {"sensor_noise_acceleration", "sensor_noise_angular_rate", "sensor_noise_root_moment",
+                      "sensor_noise_seed"}:
+            self._sensors = SensorModel(self._sim.model, sensor_noise(new))
         if "publish_clock" in changed:
             self._set_clock_publisher(new["publish_clock"])
         if "airspeed_limits" in changed:
@@ -282,6 +311,11 @@ class WingSimNode(Node):
         self._flap_command = np.zeros(self._sim.n_flaps)
         self._kick_pending = 0.0
         self._ticks = int(self._sim.state().ticks)
+        self._command_tick = -1                  # tick whose measurement the last stamped command answered
+        if hasattr(self, "_sensors"):
+            self._sensors.reset()
+        self._gust_external = 0.0                    # the last accepted ~/gust, m/s
+        self._gust_input = GustInput(1.0 / self._values["rate_hz"], turbulence_spec(self._values))
 
     def _model_changed(self) -> None:
         s_m, _, _ = self._sim.shape(2)
@@ -289,6 +323,7 @@ class WingSimNode(Node):
         self._n_bending = int(self._values["bending_modes"])
         self._flap_limits = np.asarray(self._sim.flap_limits_rad, dtype=float).ravel()
         self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
+        self._sensors = SensorModel(self._sim.model, sensor_noise(self._values))
         if hasattr(self, "_pacer"):
             self._pacer.anchor(time.monotonic(), self._ticks)
             self._restart_diag_window()
@@ -332,17 +367,52 @@ class WingSimNode(Node):
         self._airspeed_target = value
 
     def _on_control_surfaces(self, msg: Float64MultiArray) -> None:
-        kind, reason, command, saturated = check_flaps(cv.control_surfaces_from_msg(msg), self._sim.n_flaps,
-                                                       self._flap_limits)
+        self._accept_flaps(cv.control_surfaces_from_msg(msg))
+
+    def _on_control_surfaces_stamped(self, msg: JointState) -> None:
+        """A controller's command, stamped with the measurement it answers (lockstep waits for it)."""
+        time_s, command = cv.control_surfaces_stamped_from_msg(msg)
+        if not self._accept_flaps(command):
+            return
+        tick = int(round(time_s * self._values["rate_hz"]))
+        self._command_tick = tick
+        published = self._published_wall.pop(tick, None)
+        if published is not None:
+            self._latency_stats.add(time.monotonic() - published)
+
+    def _accept_flaps(self, values) -> bool:
+        """Check a flap command; keep it for the next tick (True) or refuse it (False, counted)."""
+        kind, reason, command, saturated = check_flaps(values, self._sim.n_flaps, self._flap_limits)
         if kind is not None:
             self._refuse("flaps", kind, reason)
-            return
+            return False
         if saturated:
             self.counters.flaps_saturated += 1
             self.get_logger().warning(f"flap command saturated to +-{self._flap_limits.tolist()} rad",
                                       throttle_duration_sec=1.0)
         self.counters.accepted_flaps += 1
         self._flap_command = command
+        return True
+
+    def _on_gust(self, msg: Float64) -> None:
+        value = cv.gust_from_msg(msg)
+        kind, reason = check_gust(value)
+        if kind is not None:
+            self._refuse("gust", kind, reason)
+            return
+        self.counters.accepted_gust += 1
+        self._gust_external = value
+    def _on_recorder_progress(self, msg) -> None:
+        report = cv.recorder_progress_from_msg(msg)
+        written = None if report.written_time_s is None else round(report.written_time_s * self._values["rate_hz"])
+        self._recorders.report(report.source, written, time.monotonic(), self._ticks)
+
+    def _ticks_allowed(self, n: int, now: float) -> int:
+        """At most n ticks; when free running, no more than the recorders' window allows."""
+        if not self._pacer.free_running:
+            return n
+        room = self._recorders.allowed(self._ticks, now)
+        return n if room is None else min(n, room)
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
@@ -375,6 +445,18 @@ class WingSimNode(Node):
         response.message = f"tip-velocity kick of {self._kick_pending} m/s at the next tick; {self._airspeed_status()}"
         return response
 
+    def _on_trigger_gust(self, request, response):
+        if self._error is not None:
+            response.success, response.message = False, f"in ERROR ({self._error}); call ~/reset first"
+            return response
+        gust = OneMinusCosineGust(float(self._values["gust_amplitude_mps"]), float(self._values["gust_gradient_m"]),
+                                  start_s=self._sim.time_s)
+        self._gust_input.add_gust(gust)
+        response.success = True
+        response.message = (f"1-cos gust of {gust.amplitude_mps} m/s, gradient {gust.gradient_m} m, from "
+                            f"t = {gust.start_s:.3f} s")
+        return response
+
     def _airspeed_status(self) -> str:
         """The airspeed now, and whether (and how long) it is still slewing toward the command."""
         now, target, rate = self._airspeed, self._airspeed_target, self._values["airspeed_slew_rate"]
@@ -399,10 +481,16 @@ class WingSimNode(Node):
         try:
             if kick:
                 sim.kick(tip_velocity_mps=kick)
-            sim.step(self._airspeed, self._flap_command)
+            gusts = self._gust_input
+            if gusts.active:                       # turbulence and 1-cos gusts on the simulator's clock
+                gusts.ticks = sim.ticks
+                sim.step(self._airspeed, self._flap_command, gusts.pair(self._airspeed, self._gust_external))
+            else:
+                sim.step(self._airspeed, self._flap_command, self._gust_external)
             step_s = time.perf_counter() - t0     # Simulator.step alone; reading the state out is publishing
             step_cpu_s = time.thread_time() - c0 if self.timing is not None else 0.0
             st = sim.state()
+            reading = self._sensors.measure(sim)     # every tick: the noise sequence follows the ticks
         except Exception as exc:  # the model refused to go on: hold in ERROR, never crash
             self._enter_error(f"model step failed: {type(exc).__name__}: {exc}")
             return False
@@ -415,7 +503,7 @@ class WingSimNode(Node):
             self._enter_error(st.reason or "non-finite model state")
             return False
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
-            self._publish_state(st, kick)
+            self._publish_state(st, kick, reading)
         if self._clock_pub is not None:
             self._clock_pub.publish(cv.clock_msg(st.time_s))
         rate = self._values["shape_rate_hz"]
@@ -430,17 +518,25 @@ class WingSimNode(Node):
             self.timing.tick_s.append(time.perf_counter() - tick_start)
         return self._error is None
 
-    def _publish_state(self, st, kick: float) -> None:
+    def _publish_state(self, st, kick: float, reading) -> None:
         t = cv.stamp(st.time_s)   # one stamp shared by all state messages of the tick
         pub = self._pub
+        noise = self._sensors.noise
         pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
             t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
         pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, self._n_bending))
         pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, self._span_m, st.tip_deflection_m, st.tip_twist_rad))
-        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, st.root_bending_moment_nm,
+        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, reading.root_bending_moment_nm,
                                                               st.root_torsion_nm))
+        pub[topics.TIP_IMU.name].publish(cv.tip_imu_msg(
+            t, reading.linear_acceleration_mps2, reading.angular_velocity_rad_s, st.tip_twist_rad,
+            noise.acceleration_mps2 ** 2, noise.angular_rate_rad_s ** 2))
+        if len(self._published_wall) > 1000:
+            self._published_wall.clear()
+        self._published_wall[self._ticks] = time.monotonic()
         pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
-            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick))
+            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick,
+            self._sim.gust_mps))
 
     def _enter_error(self, reason: str) -> None:
         if self._error is None:
@@ -464,13 +560,18 @@ class WingSimNode(Node):
             "step_time_us_p50": p50, "step_time_us_p99": p99, "step_time_us_max": pmax,
             "lag_ms_p50": l50, "lag_ms_p99": l99, "lag_ms_max": lmax,
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
+            "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
+            "stale_recorders": self._recorders.stale_recorders,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
             "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
             "withheld_ticks": self.withheld_ticks, "node": self._fqn, "instance": self._instance,
             "started_unix_s": round(self._started_unix_s, 6),
+            "lockstep": bool(self._values["lockstep"]), "lockstep_timeouts": self.lockstep_timeouts,
         }
+        c50, c99, cmax = (1e3 * x for x in self._latency_stats.percentiles())
+        values.update(command_latency_ms_p50=c50, command_latency_ms_p99=c99, command_latency_ms_max=cmax)
         values.update(self.counters.as_values())
         values.update(self.gc_pauses.as_values())
         values = {k: _finite_or_none(v) for k, v in values.items()}
@@ -488,6 +589,7 @@ class WingSimNode(Node):
             level, message = cv.OK, "paused" if self._paused else "running"
         self._step_stats.clear()
         self._lag_stats.clear()
+        self._latency_stats.clear()
         self.gc_pauses.clear()
         return level, message, values
 
@@ -580,6 +682,30 @@ class WingSimNode(Node):
                 self.get_logger().warning(f"a second node named {self._fqn} (instance {other}) appeared in {where}; "
                                           "it is the younger one and will refuse to run", throttle_duration_sec=10.0)
 
+    def _command_arrived(self) -> bool:
+        """Lockstep: the stamped command answering the last published tick is here (or no tick ran yet)."""
+        return self._ticks == 0 or self._command_tick >= self._ticks
+
+    def _lockstep_deadline(self, now: float) -> float:
+        if self._lockstep_since is None:
+            self._lockstep_since = now
+        return self._lockstep_since + self._values["lockstep_timeout_s"]
+
+    def _lockstep_due(self, now: float) -> int:
+        """Lockstep: 1 tick when the command answering the last tick arrived or the wait timed out
+        (counted in lockstep_timeouts; the last command is then kept), else 0."""
+        if self._command_arrived():
+            self._lockstep_since = None
+            return 1
+        if now >= self._lockstep_deadline(now):
+            self.lockstep_timeouts += 1
+            self._lockstep_since = None
+            self.get_logger().warning(f"lockstep: no command for tick {self._ticks} within "
+                                      f"{self._values['lockstep_timeout_s']} s; stepping with the last one "
+                                      f"[{self.lockstep_timeouts} timeouts]", throttle_duration_sec=1.0)
+            return 1
+        return 0
+
     def run(self, until=None) -> None:
         """Serve callbacks and run due ticks until shutdown, `request_stop()`, or `until(node)` is true
         (checked after every wake-up). Returns normally on SIGINT/SIGTERM (rclpy's handlers).
@@ -612,11 +738,14 @@ class WingSimNode(Node):
                     self.refused = self.duplicate
                     break
                 wake = self._next_wake_s(now, next_diag)
+                if wake == float("inf") and self._ticks_allowed(1, now) == 0:
+                    wake = now + 0.001           # held by a recorder (backpressure): wait for its progress
                 executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
-                    n = self._pacer.due(now, self._ticks)
+                    n = self._ticks_allowed(self._lockstep_due(now) if self._values["lockstep"]
+                                            else self._pacer.due(now, self._ticks), now)
                     for k in range(n):
                         if k:
                             self.take_commands()      # catching up: commands are still served every tick
@@ -660,9 +789,13 @@ class WingSimNode(Node):
 
     def _next_wake_s(self, now: float, next_diag: float) -> float:
         """Wall time (monotonic s) of the loop's next duty: the next tick when stepping in real time
-        (free running: infinity, no wait), else the next command poll; never past the next status."""
+        (free running: infinity, no wait; in lockstep the arrival of the awaited command), else the
+        next command poll; never past the next status."""
         if self._paused or self._error is not None:
             return min(next_diag, now + POLL_WHILE_IDLE_S)
+        if self._values["lockstep"] and not self._command_arrived():
+            # lockstep: wait for the command answering the last tick (a callback ends the wait) or its timeout
+            return min(next_diag, now + POLL_WHILE_IDLE_S, self._lockstep_deadline(now))
         if self._pacer.free_running:
             return float("inf")
         return min(next_diag, self._pacer.next_deadline_s(self._ticks))
