@@ -19,12 +19,13 @@ setup(
     # config/ (the node's parameter file, the preset wings) as package data of wing_sim.config, found
     # through the import system in any install (wing_sim/presets.py), and as ROS share/ data files
     package_dir={"wing_sim.config": "config"},
-    package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml"]},
+    package_data={"wing_sim.config": ["*.yaml", "wings/*.yaml", "controllers/*.npz", "controllers/*.yaml"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
         (f"share/{PACKAGE}/config/wings", sorted(glob("config/wings/*.yaml"))),
+        (f"share/{PACKAGE}/config/controllers", sorted(glob("config/controllers/*"))),
         (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     install_requires=[
@@ -40,6 +41,7 @@ setup(
         "tqdm",            # progress bars of the long offline runs (wing-sim)
         "dask[distributed]",  # the study runner (wing_sim.studies): LocalCluster or an existing scheduler
         "pyarrow",         # study tables in Parquet (also a dependency of rerun-sdk)
+        "control",  # python-control: LQG design and margins (wing_sim.control); scipy solvers without slycot
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a
     # sourced ROS install under colcon, so they are an extra rather than a hard requirement.
@@ -51,6 +53,7 @@ setup(
             "wing_sim_node = wing_sim.ros.node:main",
             "wing_sim_recorder = wing_sim.ros.recorder:main",
             "wing_sim_demo = wing_sim.ros.demo:main",
+            "wing_sim_controller = wing_sim.ros.controller:main",
         ],
     },
 )

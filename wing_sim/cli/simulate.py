@@ -88,6 +88,11 @@ def add_arguments(parser) -> None:
                              "repeatable")
     parser.add_argument("--turbulence", metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
                         help="continuous vertical turbulence (rms m/s, length scale m, noise seed)")
+    parser.add_argument("--controller", metavar="FILE.npz",
+                        help="a discrete controller (wing-sim control design) in the loop: sensors, one-tick delay, "
+                             "actuator as in the node (fixed integrator; --dt must be the controller's step)")
+    parser.add_argument("--controller-on", type=float, default=0.0, metavar="T",
+                        help="time the controller is switched on, s (default 0; negative: never, the same run open loop)")
 
 
 def _zoom_window(t: np.ndarray, frequency_hz: float | None, periods: int = 4) -> tuple[float, float]:
@@ -171,6 +176,90 @@ def plot_history(history, path: str, title: str, window_fraction: float = 0.25) 
     plt.close(fig)
 
 
+def run_with_controller(args, model, speed, limits) -> int:
+    """simulate --controller: the nonlinear wing with the controller in the loop (`control.closed_loop`)."""
+    from wing_sim.control.closed_loop import run_closed_loop
+    from wing_sim.control.controller import load_controller
+    from wing_sim.dynamics.simulator import Simulator
+
+    if args.integrator != "fixed":
+        raise ValueError("--controller: runs with the fixed integrator of the node only")
+    if args.flap != "0":
+        raise ValueError("--controller: the controller sets the flap; leave --flap out")
+    if not math.isfinite(args.controller_on):
+        raise ValueError(f"--controller-on: must be a time in s (negative: never), got {args.controller_on}")
+    from wing_sim.disturbances.discrete import parse_gust
+    from wing_sim.disturbances.gust_input import GustInput
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    ctrl = load_controller(args.controller)
+    gust = GustInput(args.dt, parse_turbulence(args.turbulence) if args.turbulence else None,
+                     tuple(parse_gust(text) for text in args.gust))
+    sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
+    on = None if args.controller_on < 0 else args.controller_on
+    history = run_closed_loop(sim, ctrl, args.duration, speed, kicks=((0.0, args.kick),), on_time_s=on,
+                              gust=gust if gust.active else None)
+    if args.output:
+        history.save(args.output)
+    summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,
+                          history.sensors[:, 3])
+    twist_deg = np.degrees(np.abs(history.tip_twist_rad))
+    last = history.time_s >= history.time_s[-1] - 1.0
+    limit, rate_limit = sim.actuator.limit_rad, sim.actuator.rate_limit_rad_s
+    result = {**summary, "controller": args.controller, "controller_on_s": args.controller_on,
+              "final_time_s": float(history.time_s[-1]), "valid": history.valid, "reason": history.reason,
+              "speed_mps": float(history.airspeed_mps[-1]), "peak_tip_twist_deg": float(twist_deg.max()),
+              "last_second_peak_tip_twist_deg": float(twist_deg[last].max()),
+              "peak_flap_rad": np.abs(history.flap_rad).max(0).tolist(),
+              "peak_flap_rate_rad_s": np.abs(history.flap_rate_rad_s).max(0).tolist(),
+              "flap_limit_rad": limit.tolist(), "flap_rate_limit_rad_s": rate_limit.tolist(),
+              "ticks_at_deflection_limit": int(np.sum(np.any(np.abs(history.flap_rad) >= limit, axis=1))),
+              "ticks_at_rate_limit": int(np.sum(np.any(np.abs(history.flap_rate_rad_s) >= rate_limit, axis=1))),
+              "rms_root_bending_moment_nm": float(np.sqrt(np.mean(history.sensors[:, 3] ** 2))),
+              "rms_flap_rad": np.sqrt(np.mean(history.flap_rad ** 2, axis=0)).tolist(),
+              "rms_flap_rate_rad_s": np.sqrt(np.mean(history.flap_rate_rad_s ** 2, axis=0)).tolist(),
+              "dt_s": args.dt}
+    if args.plot:
+        _plot_closed_loop(history, args.plot, f"{model.model.name}, U = {result['speed_mps']:g} m/s, controller "
+                                              f"{args.controller} on at {args.controller_on:g} s")
+    if args.json:
+        print_json(result)
+        return 0
+    print(f"{model.model.name}: closed loop with {args.controller} (on at {args.controller_on:g} s), "
+          f"U = {result['speed_mps']:g} m/s, {result['final_time_s']:.3f} s")
+    print(f"  tip twist: peak {result['peak_tip_twist_deg']:.4f} deg, "
+          f"last second {result['last_second_peak_tip_twist_deg']:.6f} deg; "
+          f"flap peak {result['peak_flap_rad']} rad (limit {limit.tolist()}), rate {result['peak_flap_rate_rad_s']} rad/s "
+          f"(limit {rate_limit.tolist()}); ticks at the deflection / rate limit {result['ticks_at_deflection_limit']} / "
+          f"{result['ticks_at_rate_limit']}")
+    if not history.valid:
+        print(f"  stopped: {history.reason}")
+    return 0
+
+
+def _plot_closed_loop(history, path: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = history.time_s
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    axes[0].plot(t, np.degrees(history.tip_twist_rad), lw=0.7)
+    axes[0].set_ylabel("tip twist (deg)")
+    axes[1].plot(t, np.degrees(history.flap_rad), lw=0.7, label="flap")
+    axes[1].plot(t, np.degrees(history.flap_command_rad), lw=0.5, ls="--", label="command")
+    axes[1].set_ylabel("flap (deg)")
+    axes[1].legend(fontsize=7)
+    axes[2].plot(t, history.flap_rate_rad_s, lw=0.7, color="C2")
+    axes[2].set_ylabel("flap rate (rad/s)")
+    axes[2].set_xlabel("time (s)")
+    axes[0].set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def parse_kick_times(text: str) -> list[float]:
     """'1,3,5' or 'START:STOP:STEP' (inclusive) -> kick instants, s (>= 0, increasing)."""
     try:
@@ -241,6 +330,8 @@ def run(args) -> int:
         raise ValueError(f"--rtol: must be a positive relative tolerance, got {args.rtol!r}")
     model = model_from_args(args, nonlinear_stiffness=not args.no_nonlinear_stiffness,
                             nonlinear_inertia=not args.no_nonlinear_inertia)
+    if args.controller:
+        return run_with_controller(args, model, speed, limits)
     _warn_saturated(model, flap, args.flap)
     if many_modes(args) and args.integrator == "fixed":
         tick_s = seconds_per_tick(model, args, _extremes(speed)[1])

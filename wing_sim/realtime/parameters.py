@@ -8,7 +8,7 @@ from wing_sim.dynamics.aeroelastic import NODE_AERO_MODELS
 
 __all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "RECORDED_PARAMETERS",
            "TURBULENCE_MODES", "TURBULENCE_PARAMETERS", "turbulence_spec", "validate_parameters",
-           "build_simulator", "linear_stability_speeds"]
+           "build_simulator", "linear_stability_speeds", "sensor_noise"]
 
 AERO_MODELS = NODE_AERO_MODELS  # the subset of the library's registry that the node offers
 TURBULENCE_MODES = ("off", "dryden", "von_karman")
@@ -50,6 +50,14 @@ PARAMETER_TABLE = {
     "gust_amplitude_mps": (1.0, "U_ds of the 1-cos gust fired by ~/trigger_gust, m/s (negative: down)", "live",
                            (-50.0, 50.0)),
     "gust_gradient_m": (10.0, "gradient H (half length) of that gust, m (CS-25.341: 9..107 m)", "live", (0.5, 1000.0)),
+    "sensor_noise_acceleration": (0.0, "white noise std of the tip accelerometer, m/s^2 (0 = none)", "live", (0.0, 1.0e3)),
+    "sensor_noise_angular_rate": (0.0, "white noise std of the tip rate gyro, rad/s (0 = none)", "live", (0.0, 1.0e3)),
+    "sensor_noise_root_moment": (0.0, "white noise std of the root bending moment, N m (0 = none)", "live", (0.0, 1.0e6)),
+    "sensor_noise_seed": (0, "seed of the sensor noise generator (restarted on a change or reset)", "live", (0, 2**31 - 1)),
+    "lockstep": (False, "step tick k+1 only after the stamped command answering tick k arrived (needs "
+                 "real_time_factor 0)", "live", None),
+    "lockstep_timeout_s": (1.0, "lockstep: wall time to wait for a command before stepping anyway (counted), s",
+                           "live", (1.0e-3, 3600.0)),
     "realtime_priority": (0, "SCHED_FIFO priority of the stepping thread (1..99; 0 = normal scheduling)", "startup", (0, 99)),
 }
 PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
@@ -98,6 +106,8 @@ def validate_parameters(values: dict) -> str | None:
             parse_sink(rerun)
         except ValueError as exc:
             return str(exc)
+    if values["lockstep"] and values["real_time_factor"] != 0.0:
+        return "lockstep needs real_time_factor 0: the controller's answer, not the wall clock, paces the ticks"
     if values["realtime_priority"] > 0 and values["real_time_factor"] == 0.0:
         return ("realtime_priority needs real_time_factor > 0: a free-running loop at real-time priority "
                 "would starve the machine")
@@ -124,6 +134,14 @@ def turbulence_spec(values: dict):
 
     return TurbulenceSpec(str(values["turbulence_model"]), float(values["turbulence_sigma_mps"]),
                           float(values["turbulence_length_scale_m"]), int(values["turbulence_seed"]))
+
+
+def sensor_noise(values: dict):
+    """The `SensorNoise` of a parameter set."""
+    from wing_sim.control.sensors import SensorNoise
+
+    return SensorNoise(float(values["sensor_noise_acceleration"]), float(values["sensor_noise_angular_rate"]),
+                       float(values["sensor_noise_root_moment"]), int(values["sensor_noise_seed"]))
 
 
 def linear_stability_speeds(model) -> tuple[float, float]:
