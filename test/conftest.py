@@ -115,3 +115,14 @@ def spawn_python(tmp_path):
                 proc.wait()
         out.close()
         err.close()
+
+
+@pytest.fixture
+def context():
+    """A fresh rclpy context for one test (ROS tests: their own nodes and clients live in it)."""
+    import rclpy
+
+    ctx = rclpy.Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.try_shutdown(context=ctx)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from std_srvs.srv import SetBool, Trigger
 from test_node import NODE_UNDER_TEST, Probe
-from test_node_process import context, node_cmd  # noqa: F401  (fixtures)
+from test_node_process import node_cmd  # noqa: F401  (fixture)
 
 from wing_sim.control.closed_loop import run_closed_loop
 from wing_sim.control.controller import load_controller

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
@@ -34,14 +33,6 @@ def node_command(tmp_path) -> list:
 @pytest.fixture
 def node_cmd(tmp_path):
     return node_command(tmp_path)
-
-
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def last_status(probe: Probe):

@@ -8,7 +8,6 @@ import signal
 
 import numpy as np
 import pytest
-import rclpy
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 from test_node import NODE_UNDER_TEST, Probe
@@ -23,14 +22,6 @@ U = 25.0
 SEEDED = ["-p", "real_time_factor:=0.0", "-p", "airspeed_slew_rate:=0.0", "-p", f"initial_airspeed:={U}",
           "-p", "turbulence_model:=dryden", "-p", "turbulence_sigma_mps:=1.0", "-p", "turbulence_length_scale_m:=533.4",
           "-p", "turbulence_seed:=7"]
-
-
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def received(probe: Probe, key: str, convert):

@@ -10,7 +10,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import rclpy
 import yaml
 from std_srvs.srv import Trigger
 from test_node import NODE_UNDER_TEST, Probe
@@ -32,14 +31,6 @@ def node_cmd(tmp_path):
     return ["-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(path), "-r", f"__node:={NODE_UNDER_TEST}"]
 LCO_AIRSPEED_MPS = 36.0          # above the hale linear flutter speed (~33 m/s)
 DECAY_AIRSPEED_MPS = 25.0
-
-
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def tip_series(probe: Probe, t_from: float = 0.0):

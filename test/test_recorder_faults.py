@@ -11,21 +11,12 @@ import subprocess
 import time
 
 import pytest
-import rclpy
 from test_node import NODE_UNDER_TEST, Probe
 from test_node_faults import node_command
 
 from wing_sim.bags.tools import recover_bag
 
 LIMIT_BYTES = 20 * 1024 * 1024
-
-
-@pytest.fixture
-def context():
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
 
 
 def _mount_tmpfs(path, options: str) -> bool:
