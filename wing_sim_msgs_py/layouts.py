@@ -24,7 +24,9 @@ from wing_sim_msgs_py import topics
 
 __all__ = ["TYPES", "LINE_STRIP", "ADD", "PROGRESS_WAITING", "time", "floats", "value_text",
            "joint_state", "tip_state", "modal_state", "tip_pose", "root_loads", "wing_shape", "applied_inputs",
-           "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress"]
+           "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress", "TEMPLATED",
+           "joint_state_values", "tip_state_values", "modal_state_values", "tip_pose_values", "root_loads_values",
+           "applied_inputs_values"]
 
 TYPES = {
     "Time": "builtin_interfaces/msg/Time", "Header": "std_msgs/msg/Header",
@@ -179,3 +181,59 @@ def recorder_progress(m, source: str, written_time_s: float | None):
     t = time(m, 0.0 if written_time_s is None else written_time_s)
     return m.TimeReference(header=m.Header(stamp=t, frame_id=PROGRESS_WAITING if written_time_s is None else ""),
                            time_ref=time(m, t), source=str(source))
+
+
+# ---------------------------------------------------------------- blocks of ticks (wing_sim_msgs_py.cdr)
+# The vectorised twins of the per-tick layouts above: every float64 of N messages in serialisation
+# order, (N, k), for cdr.Template.fill (strings and stamps are the template's). Same arithmetic as
+# the scalar layouts (math.sin/cos for the quaternion), so the bytes are the same: test_cdr.py.
+
+TEMPLATED = ("tip_state", "modal_state", "tip_pose", "root_loads", "applied_inputs")
+"""The layouts with a block twin `<name>_values`."""
+
+
+def _columns(*arrays) -> np.ndarray:
+    cols = [np.asarray(a, dtype=float) for a in arrays]
+    n = max(c.shape[0] for c in cols if c.ndim)
+    return np.column_stack([c if c.ndim == 2 else np.broadcast_to(c, (n,)) for c in cols])
+
+
+def joint_state_values(position, velocity) -> np.ndarray:
+    """joint_state values for N ticks: position (N, n), velocity (N, n); effort zeros -> (N, 3n)."""
+    p = np.asarray(position, dtype=float)
+    v = np.asarray(velocity, dtype=float)
+    if p.ndim != 2 or v.shape != p.shape:
+        raise ValueError(f"position and velocity must both be (N, n), got {p.shape} and {v.shape}")
+    return np.hstack([p, v, np.zeros_like(p)])
+
+
+def tip_state_values(tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s) -> np.ndarray:
+    """tip_state values for N ticks (each argument (N,)) -> (N, 6)."""
+    return joint_state_values(_columns(tip_deflection_m, tip_twist_rad),
+                              _columns(tip_deflection_rate_mps, tip_twist_rate_rad_s))
+
+
+def modal_state_values(eta, eta_d) -> np.ndarray:
+    """modal_state values for N ticks: eta, eta_d (N, n) -> (N, 3n)."""
+    return joint_state_values(eta, eta_d)
+
+
+def tip_pose_values(span_m: float, tip_deflection_m, tip_twist_rad) -> np.ndarray:
+    """tip_pose values for N ticks: position (0, span, v), orientation (0, sin(-phi/2), 0, cos(-phi/2)) -> (N, 7)."""
+    half = (-0.5 * np.asarray(tip_twist_rad, dtype=float)).tolist()
+    return _columns(0.0, float(span_m), tip_deflection_m, 0.0, [math.sin(h) for h in half], 0.0,
+                    [math.cos(h) for h in half])
+
+
+def root_loads_values(root_shear_n, root_bending_moment_nm, root_torsion_nm) -> np.ndarray:
+    """root_loads values for N ticks: force (0, 0, shear), torque (moment, -torsion, 0) -> (N, 6)."""
+    return _columns(0.0, 0.0, root_shear_n, root_bending_moment_nm, -np.asarray(root_torsion_nm, dtype=float), 0.0)
+
+
+def applied_inputs_values(airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad, flap_rate_rad_s,
+                          kick_mps, gust_mps) -> np.ndarray:
+    """applied_inputs values for N ticks: scalars (N,), flap arrays (N, n_flaps) -> (N, 3 (2 n_flaps + 3))."""
+    cmd = np.asarray(flap_command_rad, dtype=float)
+    position = _columns(airspeed_mps, cmd, flap_rad, kick_mps, gust_mps)
+    velocity = _columns(airspeed_rate_mps2, np.zeros_like(cmd), flap_rate_rad_s, 0.0, 0.0)
+    return joint_state_values(position, velocity)

@@ -22,9 +22,11 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from wing_sim_msgs_py import layouts, topics
+from wing_sim.disturbances.gust_input import GustInput
+from wing_sim_msgs_py import cdr, layouts, topics
 
-__all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_bag", "STATE_TOPICS"]
+__all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_bag", "state_templates", "STATE_TOPICS",
+           "BLOCK_TICKS"]
 
 STATE_TOPICS = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
 
@@ -123,13 +125,22 @@ class BagFile:
         self._writer.open()
         self._connections: dict[str, tuple] = {}
 
-    def write(self, topic: str, msgtype: str, t_ns: int, msg) -> None:
+    def connection(self, topic: str, msgtype: str):
+        """The bag's connection of a topic (added at its first use)."""
         conn = self._connections.get(topic)
         if conn is None:
-            conn = self._connections[topic] = (self._writer.add_connection(
-                topic, msgtype, typestore=self.store, offered_qos_profiles=offered_qos()), msgtype)
+            conn = self._connections[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=self.store, offered_qos_profiles=offered_qos())
             self.counts[topic] = 0
-        self._writer.write(conn[0], int(t_ns), bytes(self.store.serialize_cdr(msg, msgtype)))
+        return conn
+
+    def write(self, topic: str, msgtype: str, t_ns: int, msg) -> None:
+        """Write a rosbags message (serialized by rosbags) at bag time t_ns (ns)."""
+        self.write_bytes(topic, msgtype, t_ns, bytes(self.store.serialize_cdr(msg, msgtype)))
+
+    def write_bytes(self, topic: str, msgtype: str, t_ns: int, data: bytes) -> None:
+        """Write an already serialized (CDR) message at bag time t_ns (ns)."""
+        self._writer.write(self.connection(topic, msgtype), int(t_ns), data)
         self.counts[topic] += 1
 
     def close(self, custom_data: dict | None = None) -> dict[str, int]:
@@ -143,11 +154,13 @@ class BagFile:
 class RunInputs:
     """What a run applies, as functions of simulated time t (s) at the start of each tick: airspeed
     given to the model (m/s), flap commands (rad, one per flap, or None), kick instants (s) with the
-    tip-velocity impulse (m/s) of each."""
+    tip-velocity impulse (m/s) of each, and the vertical gust (a GustInput of 1-cos gusts and seeded
+    turbulence on the run's clock, as the node's, or None)."""
 
     airspeed_mps: Callable[[float], float]
     flap_command_rad: Callable[[float], Sequence[float] | None] = lambda t: None
     kicks: tuple = ()
+    gust: GustInput | None = None
 
 
 def _diagnostic_values(sim, st, airspeed: float, flutter: float, divergence: float) -> tuple[int, str, dict]:
@@ -164,13 +177,79 @@ def _diagnostic_values(sim, st, airspeed: float, flutter: float, divergence: flo
     return 0, "running", values
 
 
+BLOCK_TICKS = 1000
+"""Ticks serialized together (cdr.Template.fill) before they are written."""
+
+
+def state_templates(m, n_bending: int, n_modes: int, n_flaps: int, span_m: float) -> dict:
+    """{topic entry: cdr.Template} of the per-tick state topics of a run with these mode and flap
+    counts: each layout built once by rosbags_messages `m` and serialized by rosbags."""
+    z, f = np.zeros(n_modes), np.zeros(n_flaps)
+    references = {topics.TIP_STATE: layouts.tip_state(m, 0.0, 0.0, 0.0, 0.0, 0.0),
+                  topics.MODAL_STATE: layouts.modal_state(m, 0.0, z, z, n_bending),
+                  topics.TIP_POSE: layouts.tip_pose(m, 0.0, span_m, 0.0, 0.0),
+                  topics.ROOT_LOADS: layouts.root_loads(m, 0.0, 0.0, 0.0, 0.0),
+                  topics.APPLIED_INPUTS: layouts.applied_inputs(m, 0.0, 0.0, 0.0, f, f, f, 0.0, 0.0)}
+    store = m.store
+    return {e: cdr.Template(bytes(store.serialize_cdr(msg, e.type)), *cdr.layout_offsets(store.fielddefs, msg, e.type))
+            for e, msg in references.items()}
+
+
+_COLUMNS = ("time_s", "v", "phi", "v_d", "phi_d", "shear", "moment", "torsion", "airspeed", "rate", "kick", "gust")
+
+
+class _Block:
+    """The numbers of up to BLOCK_TICKS ticks, and the rosbags-serialized messages between them."""
+
+    def __init__(self):
+        self.rows: list[tuple] = []
+        self.eta, self.eta_d, self.command, self.flap, self.flap_rate = [], [], [], [], []
+        self.extras: dict[int, list] = {}
+
+    def add(self, st, airspeed, rate, command, kick, gust) -> None:
+        self.rows.append((st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
+                          st.tip_twist_rate_rad_s, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm,
+                          airspeed, rate, kick, gust))
+        self.eta.append(st.eta), self.eta_d.append(st.eta_d), self.command.append(command)
+        self.flap.append(st.flap_rad), self.flap_rate.append(st.flap_rate_rad_s)
+
+    def extra(self, topic: str, msgtype: str, data: bytes) -> None:
+        """A message written after the current tick's state messages."""
+        self.extras.setdefault(len(self.rows) - 1, []).append((topic, msgtype, data))
+
+    def flush(self, bag: BagFile, names: dict, templates: dict, span_m: float) -> np.ndarray:
+        """Serialize and write the block's messages tick by tick; the (n, 5) tip history."""
+        if not self.rows:
+            return np.empty((0, 5))
+        c = dict(zip(_COLUMNS, np.array(self.rows).T))
+        values = {topics.TIP_STATE: layouts.tip_state_values(c["v"], c["phi"], c["v_d"], c["phi_d"]),
+                  topics.MODAL_STATE: layouts.modal_state_values(np.array(self.eta), np.array(self.eta_d)),
+                  topics.TIP_POSE: layouts.tip_pose_values(span_m, c["v"], c["phi"]),
+                  topics.ROOT_LOADS: layouts.root_loads_values(c["shear"], c["moment"], c["torsion"]),
+                  topics.APPLIED_INPUTS: layouts.applied_inputs_values(
+                      c["airspeed"], c["rate"], np.array(self.command), np.array(self.flap), np.array(self.flap_rate),
+                      c["kick"], c["gust"])}
+        ns = cdr.stamps_ns(c["time_s"])
+        streams = [(names[e], e.type, templates[e].messages(values[e], ns)) for e in STATE_TOPICS]
+        write = bag.write_bytes
+        for i, t_ns in enumerate(ns.tolist()):
+            for topic, msgtype, data in streams:
+                write(topic, msgtype, t_ns, data[i])
+            for topic, msgtype, data in self.extras.get(i, ()):
+                write(topic, msgtype, t_ns, data)
+        tip = np.column_stack([c["time_s"], c["v"], c["phi"], c["v_d"], c["phi_d"]])
+        self.__init__()
+        return tip
+
+
 def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz: float = 20.0, shape_points: int = 33,
                diagnostics_rate_hz: float = 1.0, node_name: str = topics.NODE_NAME, parameters: dict | None = None,
                store=None) -> dict:
     """Step `sim` (a wing_sim Simulator, from rest or where it is) for duration_s s as the node does
     and write the bag at `path`. parameters: the node parameters to store as wing_sim.param.<name>.
-    Returns {"counts": {topic: n}, "ticks": n, "valid": bool, "reason": str, "tip": (N, 5) array of
-    stamp s, tip deflection m, twist rad, their rates}."""
+    The state topics are serialized BLOCK_TICKS ticks at a time by byte templates (wing_sim_msgs_py.cdr),
+    ~/wing_shape and /diagnostics by rosbags. Returns {"counts": {topic: n}, "ticks": n, "valid": bool,
+    "reason": str, "tip": (N, 5) array of stamp s, tip deflection m, twist rad, their rates}."""
     from wing_sim.realtime.parameters import linear_stability_speeds
 
     m = rosbags_messages(store)
@@ -187,11 +266,12 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
     kicks = {int(round(t / dt)): float(v) for t, v in inputs.kicks}
     flutter, divergence = linear_stability_speeds(sim.model)
     span_m = float(sim.shape(2)[0][-1])
-    n_bending = sim.model.structure.basis.n_bending
-    tip = np.empty((n_ticks, 5))
+    basis = sim.model.structure.basis
+    templates = state_templates(m, basis.n_bending, sim.state().eta.size, sim.n_flaps, span_m)
+    gust = inputs.gust if inputs.gust is not None and inputs.gust.active else None
+    block, tips = _Block(), []
     previous = float(inputs.airspeed_mps(sim.time_s))
-    done = 0
-    for k in range(n_ticks):
+    for _ in range(n_ticks):
         t0 = sim.time_s
         airspeed = float(inputs.airspeed_mps(t0))
         command = inputs.flap_command_rad(t0)
@@ -199,35 +279,29 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         kick = kicks.get(sim.ticks, 0.0)
         if kick:
             sim.kick(tip_velocity_mps=kick)
-        sim.step(airspeed, command)
+        if gust is not None:                  # as the node: turbulence and 1-cos gusts on the simulator's clock
+            gust.ticks = sim.ticks
+            sim.step(airspeed, command, gust.pair(airspeed))
+        else:
+            sim.step(airspeed, command)
         st = sim.state()
-        rate = (airspeed - previous) / dt
+        block.add(st, airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
         previous = airspeed
-        stamp = layouts.time(m, st.time_s)
-        t_ns = stamp.sec * 1_000_000_000 + stamp.nanosec
-        write = bag.write
-        write(names[topics.TIP_STATE], topics.TIP_STATE.type, t_ns, layouts.tip_state(
-            m, stamp, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
-        write(names[topics.MODAL_STATE], topics.MODAL_STATE.type, t_ns,
-              layouts.modal_state(m, stamp, st.eta, st.eta_d, n_bending))
-        write(names[topics.TIP_POSE], topics.TIP_POSE.type, t_ns, layouts.tip_pose(
-            m, stamp, span_m, st.tip_deflection_m, st.tip_twist_rad))
-        write(names[topics.ROOT_LOADS], topics.ROOT_LOADS.type, t_ns, layouts.root_loads(
-            m, stamp, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm))
-        write(names[topics.APPLIED_INPUTS], topics.APPLIED_INPUTS.type, t_ns, layouts.applied_inputs(
-            m, stamp, airspeed, rate, command, st.flap_rad, st.flap_rate_rad_s, kick, sim.gust_mps))
         if shape_every and st.ticks % shape_every == 0:
             s_m, v_m, _ = sim.shape(int(shape_points))
-            write(names[topics.WING_SHAPE], topics.WING_SHAPE.type, t_ns, layouts.wing_shape(m, stamp, s_m, v_m))
+            block.extra(names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(
+                layouts.wing_shape(m, st.time_s, s_m, v_m), topics.WING_SHAPE.type)))
         if diag_every and st.ticks % diag_every == 0:
             level, message, values = _diagnostic_values(sim, st, airspeed, flutter, divergence)
-            write(names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, t_ns,
-                  layouts.diagnostics(m, st.time_s, level, message, values, node_name))
-        tip[k] = (st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s)
-        done = k + 1
+            block.extra(names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, bytes(m.store.serialize_cdr(
+                layouts.diagnostics(m, st.time_s, level, message, values, node_name), topics.DIAGNOSTICS.type)))
+        if len(block.rows) >= BLOCK_TICKS:
+            tips.append(block.flush(bag, names, templates, span_m))
         if not st.valid:
             break
+    tips.append(block.flush(bag, names, templates, span_m))
     counts = bag.close({"wing_sim.dropped_messages": 0, "wing_sim.lost_messages": 0,
                         **{f"wing_sim.lost_messages.{t}": 0 for t in bag.counts}})
     st = sim.state()
-    return {"counts": counts, "ticks": done, "valid": bool(st.valid), "reason": st.reason, "tip": tip[:done]}
+    tip = np.concatenate(tips)
+    return {"counts": counts, "ticks": len(tip), "valid": bool(st.valid), "reason": st.reason, "tip": tip}

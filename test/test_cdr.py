@@ -1,0 +1,104 @@
+"""The byte templates of wing_sim_msgs_py.cdr against rosbags' own CDR serialiser: for every templated
+layout, blocks of ticks filled by cdr.Template + layouts.*_values are byte for byte what rosbags
+writes for the scalar layout of each tick (real simulated values and edge values; joint-name and
+frame strings of odd and even lengths, so that the CDR alignment padding varies)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wing_sim.bags.writer import rosbags_messages, state_templates
+from wing_sim_msgs_py import cdr, layouts, topics
+
+M = rosbags_messages()
+
+
+def _edge_values(rng, n: int) -> np.ndarray:
+    """n float64s mixing negative zero, zero, tiny/huge magnitudes, subnormals and ordinary values."""
+    edges = np.array([-0.0, 0.0, 5e-324, -5e-324, 1e-300, -1e300, 1.7976931348623157e308, np.pi, -1.0, 2.0 ** -1074])
+    return np.where(rng.random(n) < 0.5, rng.choice(edges, n), rng.normal(scale=10.0, size=n))
+
+
+def _real_run(n_ticks: int, modes=(5, 5)):
+    """States of a kicked hale run at 33 m/s (above flutter) with a moving flap command."""
+    from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, build_simulator
+
+    sim = build_simulator({**PARAMETER_DEFAULTS, "bending_modes": modes[0], "torsion_modes": modes[1]})
+    sim.kick(tip_velocity_mps=0.5)
+    states = []
+    for k in range(n_ticks):
+        sim.step(33.0, np.full(sim.n_flaps, 0.02 * np.sin(0.05 * k)))
+        states.append(sim.state())
+    return sim, states
+
+
+def _check(entry, template, values, stamps_s, messages):
+    """Template bytes == rosbags' bytes for every tick."""
+    ns = cdr.stamps_ns(stamps_s)
+    ours = template.messages(values, ns)
+    assert len(ours) == len(messages)
+    for k, (a, msg) in enumerate(zip(ours, messages)):
+        b = bytes(M.store.serialize_cdr(msg, entry.type))
+        assert a == b, f"{entry.name} tick {k}: {len(a)} vs {len(b)} bytes, first difference at byte " \
+            f"{next(i for i, (x, y) in enumerate(zip(a, b)) if x != y) if len(a) == len(b) else '-'}"
+
+
+@pytest.mark.parametrize("modes", [(5, 5), (3, 2), (1, 1)])
+def test_state_templates_equal_rosbags_on_a_real_run(modes):
+    """A real run's 300 ticks: all five state topics, byte for byte, for mode counts whose joint names
+    make odd and even CDR string lengths."""
+    sim, states = _real_run(300, modes)
+    span = float(sim.shape(2)[0][-1])
+    n_bending = modes[0]
+    templates = state_templates(M, n_bending, sum(modes), sim.n_flaps, span)
+    t = np.array([s.time_s for s in states])
+    col = lambda name: np.array([getattr(s, name) for s in states])     # noqa: E731
+    v, phi, vd, phid = col("tip_deflection_m"), col("tip_twist_rad"), col("tip_deflection_rate_mps"), col("tip_twist_rate_rad_s")
+    _check(topics.TIP_STATE, templates[topics.TIP_STATE], layouts.tip_state_values(v, phi, vd, phid), t,
+           [layouts.tip_state(M, s.time_s, *x) for s, x in zip(states, zip(v, phi, vd, phid))])
+    _check(topics.MODAL_STATE, templates[topics.MODAL_STATE], layouts.modal_state_values(col("eta"), col("eta_d")), t,
+           [layouts.modal_state(M, s.time_s, s.eta, s.eta_d, n_bending) for s in states])
+    _check(topics.TIP_POSE, templates[topics.TIP_POSE], layouts.tip_pose_values(span, v, phi), t,
+           [layouts.tip_pose(M, s.time_s, span, s.tip_deflection_m, s.tip_twist_rad) for s in states])
+    shear, moment, torsion = col("root_shear_n"), col("root_bending_moment_nm"), col("root_torsion_nm")
+    _check(topics.ROOT_LOADS, templates[topics.ROOT_LOADS], layouts.root_loads_values(shear, moment, torsion), t,
+           [layouts.root_loads(M, s.time_s, s.root_shear_n, s.root_bending_moment_nm, s.root_torsion_nm) for s in states])
+    cmd = np.array([np.full(sim.n_flaps, 0.02 * np.sin(0.05 * k)) for k in range(len(states))])
+    airspeed, rate = np.full(len(states), 33.0), np.zeros(len(states))
+    kick, gust = np.where(np.arange(len(states)) == 0, 0.5, 0.0), 0.1 * np.sin(t)
+    _check(topics.APPLIED_INPUTS, templates[topics.APPLIED_INPUTS],
+           layouts.applied_inputs_values(airspeed, rate, cmd, col("flap_rad"), col("flap_rate_rad_s"), kick, gust), t,
+           [layouts.applied_inputs(M, s.time_s, 33.0, 0.0, c, s.flap_rad, s.flap_rate_rad_s, k, g)
+            for s, c, k, g in zip(states, cmd, kick, gust)])
+
+
+@pytest.mark.parametrize("n_flaps", [0, 1, 2, 3])
+def test_state_templates_equal_rosbags_on_edge_values(n_flaps):
+    """Negative zero, subnormals, huge values and stamps at second boundaries and half-nanosecond
+    ties, with 0..3 flaps (applied_inputs' joint names flap_k_command/flap_k change the padding)."""
+    rng = np.random.default_rng(11 + n_flaps)
+    n, n_bending, n_modes, span = 64, 3, 5, 16.0
+    templates = state_templates(M, n_bending, n_modes, n_flaps, span)
+    t = np.concatenate([[0.0, 1.0, 0.999999999, 1.0000000005, 2.5e-9, 4294.967295], rng.uniform(0, 3000, n - 6)])
+    x = _edge_values(rng, (n, 12 + 2 * n_modes + 3 * n_flaps)).reshape(n, -1)
+    v, phi, vd, phid, shear, moment, torsion, airspeed, rate, kick, gust = x[:, :11].T
+    eta, eta_d = x[:, 11:11 + n_modes], x[:, 11 + n_modes:11 + 2 * n_modes]
+    cmd, flap, flap_rate = np.split(x[:, 11 + 2 * n_modes:11 + 2 * n_modes + 3 * n_flaps], 3, axis=1)
+    phi = np.where(np.abs(phi) > 1e6, -0.0, phi)       # the quaternion of a finite twist
+    _check(topics.TIP_STATE, templates[topics.TIP_STATE], layouts.tip_state_values(v, phi, vd, phid), t,
+           [layouts.tip_state(M, *r) for r in zip(t, v, phi, vd, phid)])
+    _check(topics.MODAL_STATE, templates[topics.MODAL_STATE], layouts.modal_state_values(eta, eta_d), t,
+           [layouts.modal_state(M, ti, e, ed, n_bending) for ti, e, ed in zip(t, eta, eta_d)])
+    _check(topics.TIP_POSE, templates[topics.TIP_POSE], layouts.tip_pose_values(span, v, phi), t,
+           [layouts.tip_pose(M, ti, span, a, b) for ti, a, b in zip(t, v, phi)])
+    _check(topics.ROOT_LOADS, templates[topics.ROOT_LOADS], layouts.root_loads_values(shear, moment, torsion), t,
+           [layouts.root_loads(M, *r) for r in zip(t, shear, moment, torsion)])
+    _check(topics.APPLIED_INPUTS, templates[topics.APPLIED_INPUTS],
+           layouts.applied_inputs_values(airspeed, rate, cmd, flap, flap_rate, kick, gust), t,
+           [layouts.applied_inputs(M, *r) for r in zip(t, airspeed, rate, cmd, flap, flap_rate, kick, gust)])
+
+
+def test_template_rejects_a_wrong_value_count():
+    template = state_templates(M, 1, 2, 1, 16.0)[topics.TIP_STATE]
+    with pytest.raises(ValueError, match=r"values must be \(N, 6\)"):
+        template.fill(np.zeros((3, 5)), np.zeros(3, dtype=np.int64))
