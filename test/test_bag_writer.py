@@ -163,3 +163,29 @@ def test_simulate_and_sweep_write_the_same_bag_for_the_same_run(tmp_path, capsys
         _same(x, y)
     assert main(["sweep", "--speeds", "33", "--duration", "0.3", "--bag", str(tmp_path / "sweep")]) == 2
     assert "--bag" in capsys.readouterr().err
+
+
+def test_simulate_bag_with_turbulence_and_a_gust_holds_the_offline_w_g(tmp_path, capsys):
+    """`simulate --bag` with seeded Dryden turbulence and a 1-cos gust: the bag's applied_inputs
+    gust_velocity is the offline run's w_g at every tick (to 1e-12), and the tip state follows the
+    offline run (0.6 s at 1 kHz)."""
+    from wing_sim.bags.tools import read_messages
+    from wing_sim.cli.main import main
+    from wing_sim_msgs_py import conversions as cv
+
+    case = ["simulate", "--speed", "30", "--duration", "0.6", "--turbulence", "dryden:sigma=1,length=100,seed=7",
+            "--gust", "1cos:amplitude=2,gradient=10,start=0.1"]
+    assert main(case + ["--bag", str(tmp_path / "bag")]) == 0
+    assert main(case + ["--sample-dt", "0.001", "--output", str(tmp_path / "offline.npz")]) == 0
+    capsys.readouterr()
+    offline = np.load(tmp_path / "offline.npz")
+    inputs = [cv.applied_inputs_from_msg(m) for _, _, _, m in
+              read_messages(tmp_path / "bag", [topics.fully_qualified(topics.APPLIED_INPUTS)])]
+    tips = [cv.tip_state_from_msg(m) for _, _, _, m in
+            read_messages(tmp_path / "bag", [topics.fully_qualified(topics.TIP_STATE)])]
+    assert len(inputs) == len(tips) == 600 == len(offline["time_s"]) - 1
+    w_bag = np.array([i.gust_mps for i in inputs])
+    assert np.abs(w_bag).max() > 0.5                                   # turbulence and the gust are in it
+    assert np.allclose([i.time_s for i in inputs], offline["time_s"][1:], rtol=0, atol=1e-12)
+    assert np.allclose(w_bag, offline["gust_velocity_mps"][1:], rtol=0, atol=1e-12)
+    assert np.allclose([t.tip_deflection_m for t in tips], offline["tip_deflection_m"][1:], rtol=0, atol=1e-9)

@@ -285,16 +285,18 @@ def bag_parameters(args, model) -> dict:
             "structural_damping": -1.0 if args.damping is None else args.damping}
 
 
-def _run_bag(args, model, speed, flap_command, limits) -> tuple:
-    """The run of --bag: stepped like the node, written by wing_sim.bags.writer; (history view, info)."""
+def _run_bag(args, model, speed, flap_command, limits, gusts=(), turbulence=None) -> tuple:
+    """The run of --bag: stepped like the node (w_g of the 1-cos gusts and the seeded turbulence on
+    the run's clock, as the node's), written by wing_sim.bags.writer; (history view, info)."""
     from wing_sim.bags.writer import RunInputs, run_to_bag
+    from wing_sim.disturbances.gust_input import GustInput
     from wing_sim.dynamics.simulator import Simulator
 
     kicks = parse_kick_times(args.kick_times) if args.kick_times else [0.0]
     sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
     inputs = RunInputs(speed if callable(speed) else (lambda t: speed),
                        flap_command if callable(flap_command) else (lambda t: flap_command),
-                       tuple((t, args.kick) for t in kicks if args.kick))
+                       tuple((t, args.kick) for t in kicks if args.kick), GustInput(args.dt, turbulence, gusts))
     import time
 
     start = time.perf_counter()
@@ -345,10 +347,8 @@ def run(args) -> int:
     turbulence = parse_turbulence(args.turbulence) if args.turbulence else None
     if (gusts or turbulence) and args.integrator != "fixed":
         raise ValueError("--gust / --turbulence: need --integrator fixed (the gust velocity is given per tick)")
-    if args.bag and (gusts or turbulence):
-        raise ValueError("--bag: not with --gust / --turbulence (the node has no gust input yet)")
     if args.bag:
-        return _print_bag_run(args, model, *_run_bag(args, model, speed, flap_command, limits))
+        return _print_bag_run(args, model, *_run_bag(args, model, speed, flap_command, limits, gusts, turbulence))
     with progress(args, total=round(args.duration, 3), desc="simulate", unit=" s") as bar:
         advance = lambda t_s: bar.update(round(t_s - bar.n, 3))
         history = simulate(model, args.duration, speed, flap_command, kick_tip_velocity_mps=args.kick,
