@@ -7,7 +7,10 @@ per tick the node's state topics (~/tip_state, ~/modal_state, ~/tip_pose, ~/root
 ~/applied_inputs), ~/wing_shape at shape_rate_hz and /diagnostics at diagnostics_rate_hz of
 simulated time (the model's keys only: what the node adds is wall-clock timing). The messages are
 built by the contract's layouts (wing_sim_msgs_py.layouts, the same functions the node's
-conversions use) as rosbags typestore classes and serialized by rosbags (CDR, little endian).
+conversions use): the per-tick state topics as byte templates (wing_sim_msgs_py.cdr: one rosbags
+serialization per topic, then blocks of ticks filled with numpy by the layouts' `*_values` twins,
+byte for byte rosbags' CDR), ~/wing_shape and /diagnostics as rosbags typestore classes serialized
+by rosbags (CDR, little endian). With a GustInput, w_g is applied and published as by the node.
 Topics, types, type hashes, offered QoS (as rmw_fastrtps reports the contract's profiles in the
 graph and the recorder stores them), custom_data keys and header stamps are the recorder's; the bag
 (log) time of a message is its stamp (the recorder's is the reception time, or /clock with
