@@ -4,6 +4,8 @@ writes for the scalar layout of each tick (real simulated values and edge values
 frame strings of odd and even lengths, so that the CDR alignment padding varies)."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -19,6 +21,7 @@ def _edge_values(rng, n: int) -> np.ndarray:
     return np.where(rng.random(n) < 0.5, rng.choice(edges, n), rng.normal(scale=10.0, size=n))
 
 
+@functools.cache
 def _real_run(n_ticks: int, modes=(5, 5)):
     """States of a kicked hale run at 33 m/s (above flutter) with a moving flap command."""
     from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, build_simulator
@@ -102,3 +105,43 @@ def test_template_rejects_a_wrong_value_count():
     template = state_templates(M, 1, 2, 1, 16.0)[topics.TIP_STATE]
     with pytest.raises(ValueError, match=r"values must be \(N, 6\)"):
         template.fill(np.zeros((3, 5)), np.zeros(3, dtype=np.int64))
+
+
+@pytest.mark.parametrize(("modes", "n_flaps"), [((5, 5), 1), ((3, 2), 2), ((1, 1), 0)])
+def test_node_state_bytes_equal_rclpy_serialisation(modes, n_flaps):
+    """The node's per-tick messages as StateBytes (templates of rclpy's serialisation, walked with the
+    rclpy field types) are byte for byte rclpy's serialize_message of the conversions' builders (its
+    alignment padding, stale memory in rclpy's bytes, zeroed), on a real run's states and on edge
+    values (negative zero, subnormals, huge), for 0..2 flaps."""
+    from rclpy.serialization import serialize_message
+
+    from wing_sim_msgs_py import conversions as cv
+
+    sim, states = _real_run(300, modes)
+    states = states[:120]
+    span = float(sim.shape(2)[0][-1])
+    raw = cv.StateBytes(modes[0], sum(modes), n_flaps, span)
+    rng = np.random.default_rng(sum(modes) + n_flaps)
+    for k, st in enumerate(states):
+        t = st.time_s if k % 2 else float(rng.uniform(0, 5000))
+        ns = cdr.stamp_ns(t)
+        e = _edge_values(rng, 40) if k % 3 == 0 else rng.normal(size=40)
+        f = e[30:30 + 3 * n_flaps].reshape(3, n_flaps)
+        acc, rate = (np.array([st.tip_deflection_rate_mps, e[0], e[1]]), np.array([e[2], st.tip_twist_rate_rad_s, e[3]]))
+        pairs = [
+            (raw.tip_state(ns, st.tip_deflection_m, st.tip_twist_rad, e[4], st.tip_twist_rate_rad_s),
+             cv.tip_state_msg(t, st.tip_deflection_m, st.tip_twist_rad, e[4], st.tip_twist_rate_rad_s)),
+            (raw.modal_state(ns, st.eta, st.eta_d), cv.modal_state_msg(t, st.eta, st.eta_d, modes[0])),
+            (raw.tip_pose(ns, e[5], st.tip_twist_rad), cv.tip_pose_msg(t, span, e[5], st.tip_twist_rad)),
+            (raw.root_loads(ns, st.root_shear_n, e[6], e[7]), cv.root_loads_msg(t, st.root_shear_n, e[6], e[7])),
+            (raw.tip_imu(ns, acc, rate, st.tip_twist_rad, 0.01, abs(e[8])),
+             cv.tip_imu_msg(t, acc, rate, st.tip_twist_rad, 0.01, abs(e[8]))),
+            (raw.applied_inputs(ns, 30.0, e[9], f[0], f[1], f[2], e[10], e[11]),
+             cv.applied_inputs_msg(t, 30.0, e[9], f[0], f[1], f[2], e[10], e[11])),
+            (raw.clock(ns), cv.clock_msg(t))]
+        for j, ((ours, msg), entry) in enumerate(zip(pairs, cv.StateBytes.ENTRIES)):
+            theirs = bytearray(serialize_message(msg))
+            for start, end in raw.templates[entry].padding:    # rclpy leaves stale memory in the padding
+                assert ours[start:end] == bytes(end - start)
+                theirs[start:end] = bytes(end - start)
+            assert ours == bytes(theirs), f"tick {k}, message {j} ({type(msg).__name__})"

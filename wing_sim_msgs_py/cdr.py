@@ -13,11 +13,12 @@ that both give the same bytes as rosbags' serialiser for every templated type.
 """
 from __future__ import annotations
 
+import struct
 from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["ENCAPSULATION", "Template", "layout_offsets", "stamps_ns", "split_stamps"]
+__all__ = ["ENCAPSULATION", "Template", "layout_offsets", "stamp_ns", "stamps_ns", "split_stamps"]
 
 ENCAPSULATION = 4  # the CDR encapsulation header (00 01 00 00: CDR little endian) before the payload
 
@@ -38,19 +39,26 @@ class _Walk:
         self.fielddefs = fielddefs
         self.stamp: int | None = None
         self.floats: list[int] = []
+        self.padding: list[tuple[int, int]] = []
+
+    def align(self, pos: int, size: int) -> int:
+        aligned = _align(pos, size)
+        if aligned > pos:
+            self.padding.append((pos, aligned))
+        return aligned
 
     def message(self, msg, type_name: str, pos: int) -> int:
         if type_name == _TIME and self.stamp is None:
-            self.stamp = _align(pos, 4)
+            self.stamp = _align(pos, 4)       # Time starts with an int32: no padding of its own
         for name, (kind, detail) in self.fielddefs[type_name][1]:
             pos = self.field(getattr(msg, name), kind, detail, pos)
         return pos
 
     def base(self, value, prim: str, pos: int) -> int:
         if prim == "string":
-            return _align(pos, 4) + 4 + len(value.encode()) + 1
+            return self.align(pos, 4) + 4 + len(value.encode()) + 1
         size = _SIZES[prim]
-        pos = _align(pos, size)
+        pos = self.align(pos, size)
         if prim == "float64":
             self.floats.append(pos)
         return pos + size
@@ -62,21 +70,28 @@ class _Walk:
             return self.message(value, detail, pos)
         (sub_kind, sub), _ = detail
         if kind == _SEQUENCE:
-            pos = _align(pos, 4) + 4
+            pos = self.align(pos, 4) + 4
         for item in value:
             pos = self.base(item, sub[0], pos) if sub_kind == _BASE else self.message(item, sub, pos)
         return pos
 
 
-def layout_offsets(fielddefs, msg, type_name: str) -> tuple[int | None, list[int]]:
-    """(offset of the first builtin_interfaces/Time, offsets of every float64 in serialisation order),
-    in bytes from the start of the serialised message (encapsulation header included), for the
-    message `msg` (its strings and sequence lengths fix the layout). fielddefs: a rosbags typestore's
-    `fielddefs` (type name -> (constants, [(field, (node type, detail))]))."""
+def layout_offsets(fielddefs, msg, type_name: str) -> tuple[int | None, list[int], list[tuple[int, int]]]:
+    """(offset of the first builtin_interfaces/Time, offsets of every float64 in serialisation order,
+    [start, end) ranges of the alignment padding), in bytes from the start of the serialised message
+    (encapsulation header included), for the message `msg` (its strings and sequence lengths fix the
+    layout). fielddefs: a rosbags typestore's `fielddefs` (type name -> (constants, [(field, (node
+    type, detail))])), or conversions.rclpy_fielddefs of an rclpy message class."""
     walk = _Walk(fielddefs)
     walk.message(msg, type_name, 0)
     stamp = None if walk.stamp is None else walk.stamp + ENCAPSULATION
-    return stamp, [p + ENCAPSULATION for p in walk.floats]
+    return (stamp, [p + ENCAPSULATION for p in walk.floats],
+            [(a + ENCAPSULATION, b + ENCAPSULATION) for a, b in walk.padding])
+
+
+def stamp_ns(time_s: float) -> int:
+    """A time in s as int ns, rounded like layouts.time."""
+    return int(round(float(time_s) * 1e9))
 
 
 def stamps_ns(time_s) -> np.ndarray:
@@ -94,10 +109,17 @@ def split_stamps(ns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class Template:
-    """The serialised bytes of one message layout, filled for N ticks at once."""
+    """The serialised bytes of one message layout, filled for N ticks at once. The alignment padding
+    (`padding` ranges) is zeroed: rclpy's serialiser leaves whatever was in memory there, rosbags
+    writes zeros; deserialisers never read it."""
 
-    def __init__(self, reference: bytes, stamp_offset: int | None, float_offsets: Sequence[int]):
+    def __init__(self, reference: bytes, stamp_offset: int | None, float_offsets: Sequence[int],
+                 padding: Sequence[tuple[int, int]] = ()):
+        reference = bytearray(reference)
+        for start, end in padding:
+            reference[start:end] = bytes(end - start)
         self.reference = np.frombuffer(bytes(reference), dtype=np.uint8)
+        self.padding = list(padding)
         self.size = self.reference.size
         self.stamp_offset = stamp_offset
         offsets = list(float_offsets)
@@ -105,6 +127,10 @@ class Template:
             raise ValueError("template offsets outside the reference message")
         self.n_values = len(offsets)
         self._runs = self._contiguous(offsets)
+        self._bytes = bytes(reference)
+        self._packs = [(first, first + count, offset, struct.Struct(f"<{count}d").pack_into)
+                       for first, offset, count in self._runs]
+        self._stamp = struct.Struct("<iI").pack_into
 
     @staticmethod
     def _contiguous(offsets: list[int]) -> list[tuple[int, int, int]]:
@@ -135,6 +161,17 @@ class Template:
             out[:, o:o + 4].view("<i4")[:, 0] = sec
             out[:, o + 4:o + 8].view("<u4")[:, 0] = nanosec
         return out
+
+    def one(self, values: Sequence[float], stamp_ns: int | None = None) -> bytes:
+        """One message (the same bytes as a row of `fill`): values, a sequence of n_values floats."""
+        if len(values) != self.n_values:
+            raise ValueError(f"values must have {self.n_values} entries, got {len(values)}")
+        buf = bytearray(self._bytes)
+        for first, stop, offset, pack in self._packs:
+            pack(buf, offset, *values[first:stop])
+        if self.stamp_offset is not None:
+            self._stamp(buf, self.stamp_offset, *divmod(int(stamp_ns), 1_000_000_000))
+        return bytes(buf)
 
     def messages(self, values, stamp_ns=None) -> list[bytes]:
         """The N messages of `fill` as bytes objects."""

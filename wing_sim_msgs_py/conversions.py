@@ -28,7 +28,7 @@ from sensor_msgs.msg import Imu, JointState, TimeReference
 from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker
 
-from wing_sim_msgs_py import layouts, topics
+from wing_sim_msgs_py import cdr, layouts, topics
 
 __all__ = [
     "stamp", "seconds", "message_class",
@@ -42,6 +42,7 @@ __all__ = [
     "AppliedInputs", "applied_inputs_msg", "applied_inputs_from_msg", "gust_msg", "gust_from_msg",
     "DiagnosticRecord", "diagnostics_msg", "diagnostics_from_msg", "OK", "WARN", "ERROR", "STALE",
     "clock_msg", "clock_from_msg", "RecorderProgress", "recorder_progress_msg", "recorder_progress_from_msg",
+    "rclpy_fielddefs", "StateBytes",
 ]
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels as ints
@@ -364,3 +365,94 @@ def recorder_progress_msg(source: str, written_time_s: float | None) -> TimeRefe
 def recorder_progress_from_msg(msg: TimeReference) -> RecorderProgress:
     waiting = msg.header.frame_id == layouts.PROGRESS_WAITING
     return RecorderProgress(msg.source, None if waiting else msg.time_ref.sec + 1e-9 * msg.time_ref.nanosec)
+
+
+# ---------------------------------------------------------------- per-tick messages as CDR bytes
+
+_PRIMITIVES = {"double": "float64", "float": "float32", "boolean": "bool", "octet": "byte"}
+
+
+def _field_type(type_string: str, out: dict) -> tuple:
+    """An rclpy field type string ('sequence<double>', 'double[9]', 'std_msgs/Header', 'string') as a
+    rosbags field definition (node type, detail), nested message types added to `out`."""
+    if type_string.startswith("sequence<"):
+        return 4, (_field_type(type_string[9:-1].split(",")[0], out), 0)
+    if type_string.endswith("]"):
+        inner, size = type_string[:-1].rsplit("[", 1)
+        return 3, (_field_type(inner, out), int(size))
+    if "/" in type_string:
+        package, name = type_string.split("/")
+        full = f"{package}/msg/{name}"
+        rclpy_fielddefs(message_class(full), out)
+        return 2, full
+    return 1, (_PRIMITIVES.get(type_string, type_string.split("<")[0]), 0)
+
+
+def rclpy_fielddefs(cls, out: dict | None = None) -> dict:
+    """Field definitions of an rclpy message class and the types it nests, in the format of a rosbags
+    typestore's `fielddefs` (what cdr.layout_offsets walks): type name -> ((), [(field, (node type, detail))])."""
+    out = {} if out is None else out
+    name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+    if name not in out:
+        out[name] = ((), [])
+        out[name] = ((), [(field, _field_type(t, out)) for field, t in cls.get_fields_and_field_types().items()])
+    return out
+
+
+class StateBytes:
+    """The node's per-tick messages as CDR bytes, for rclpy's Publisher.publish(bytes): cdr.Templates of
+    rclpy's own serialisation of each layout (the run's joint names and frames), filled by the layouts'
+    block twins. The same bytes as serialize_message of the *_msg builders (test_cdr.py)."""
+
+    ENTRIES = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.TIP_IMU,
+               topics.APPLIED_INPUTS, topics.CLOCK)
+
+    def __init__(self, n_bending: int, n_modes: int, n_flaps: int, span_m: float):
+        from rclpy.serialization import serialize_message
+
+        z, f, v3 = np.zeros(n_modes), np.zeros(n_flaps), np.zeros(3)
+        references = {topics.TIP_STATE: tip_state_msg(0.0, 0.0, 0.0, 0.0, 0.0),
+                      topics.MODAL_STATE: modal_state_msg(0.0, z, z, n_bending),
+                      topics.TIP_POSE: tip_pose_msg(0.0, span_m, 0.0, 0.0),
+                      topics.ROOT_LOADS: root_loads_msg(0.0, 0.0, 0.0, 0.0),
+                      topics.TIP_IMU: tip_imu_msg(0.0, v3, v3, 0.0),
+                      topics.APPLIED_INPUTS: applied_inputs_msg(0.0, 0.0, 0.0, f, f, f, 0.0, 0.0),
+                      topics.CLOCK: clock_msg(0.0)}
+        self.span_m = float(span_m)
+        self.templates = {e: cdr.Template(serialize_message(msg), *cdr.layout_offsets(
+            rclpy_fielddefs(type(msg)), msg, e.type)) for e, msg in references.items()}
+        self._one = {e: t.one for e, t in self.templates.items()}
+
+    def tip_state(self, stamp_ns: int, tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s) -> bytes:
+        values = layouts.tip_state_values([tip_deflection_m], [tip_twist_rad], [tip_deflection_rate_mps],
+                                          [tip_twist_rate_rad_s])
+        return self._one[topics.TIP_STATE](values[0].tolist(), stamp_ns)
+
+    def modal_state(self, stamp_ns: int, eta, eta_d) -> bytes:
+        values = layouts.modal_state_values(np.asarray(eta, float)[None], np.asarray(eta_d, float)[None])
+        return self._one[topics.MODAL_STATE](values[0].tolist(), stamp_ns)
+
+    def tip_pose(self, stamp_ns: int, tip_deflection_m, tip_twist_rad) -> bytes:
+        values = layouts.tip_pose_values(self.span_m, [tip_deflection_m], [tip_twist_rad])
+        return self._one[topics.TIP_POSE](values[0].tolist(), stamp_ns)
+
+    def root_loads(self, stamp_ns: int, root_shear_n, root_bending_moment_nm, root_torsion_nm) -> bytes:
+        values = layouts.root_loads_values([root_shear_n], [root_bending_moment_nm], [root_torsion_nm])
+        return self._one[topics.ROOT_LOADS](values[0].tolist(), stamp_ns)
+
+    def tip_imu(self, stamp_ns: int, linear_acceleration_mps2, angular_velocity_rad_s, tip_twist_rad,
+                acceleration_variance: float = 0.0, angular_rate_variance: float = 0.0) -> bytes:
+        values = layouts.tip_imu_values([tip_twist_rad], np.asarray(linear_acceleration_mps2, float)[None],
+                                        np.asarray(angular_velocity_rad_s, float)[None], acceleration_variance,
+                                        angular_rate_variance)
+        return self._one[topics.TIP_IMU](values[0].tolist(), stamp_ns)
+
+    def applied_inputs(self, stamp_ns: int, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad,
+                       flap_rate_rad_s, kick_mps=0.0, gust_mps=0.0) -> bytes:
+        values = layouts.applied_inputs_values(
+            [airspeed_mps], [airspeed_rate_mps2], np.asarray(flap_command_rad, float)[None],
+            np.asarray(flap_rad, float)[None], np.asarray(flap_rate_rad_s, float)[None], [kick_mps], [gust_mps])
+        return self._one[topics.APPLIED_INPUTS](values[0].tolist(), stamp_ns)
+
+    def clock(self, stamp_ns: int) -> bytes:
+        return self._one[topics.CLOCK]((), stamp_ns)

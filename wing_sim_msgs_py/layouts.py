@@ -26,7 +26,7 @@ __all__ = ["TYPES", "LINE_STRIP", "ADD", "PROGRESS_WAITING", "time", "floats", "
            "joint_state", "tip_state", "modal_state", "tip_pose", "root_loads", "wing_shape", "applied_inputs",
            "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress", "TEMPLATED",
            "joint_state_values", "tip_state_values", "modal_state_values", "tip_pose_values", "root_loads_values",
-           "applied_inputs_values"]
+           "applied_inputs_values", "tip_imu_values"]
 
 TYPES = {
     "Time": "builtin_interfaces/msg/Time", "Header": "std_msgs/msg/Header",
@@ -188,7 +188,7 @@ def recorder_progress(m, source: str, written_time_s: float | None):
 # order, (N, k), for cdr.Template.fill (strings and stamps are the template's). Same arithmetic as
 # the scalar layouts (math.sin/cos for the quaternion), so the bytes are the same: test_cdr.py.
 
-TEMPLATED = ("tip_state", "modal_state", "tip_pose", "root_loads", "applied_inputs")
+TEMPLATED = ("tip_state", "modal_state", "tip_pose", "root_loads", "applied_inputs", "tip_imu")
 """The layouts with a block twin `<name>_values`."""
 
 
@@ -237,3 +237,15 @@ def applied_inputs_values(airspeed_mps, airspeed_rate_mps2, flap_command_rad, fl
     position = _columns(airspeed_mps, cmd, flap_rad, kick_mps, gust_mps)
     velocity = _columns(airspeed_rate_mps2, np.zeros_like(cmd), flap_rate_rad_s, 0.0, 0.0)
     return joint_state_values(position, velocity)
+
+
+def tip_imu_values(tip_twist_rad, linear_acceleration_mps2, angular_velocity_rad_s, acceleration_variance: float = 0.0,
+                   angular_rate_variance: float = 0.0) -> np.ndarray:
+    """~/tip_imu (sensor_msgs/Imu, conversions.tip_imu_msg) values for N ticks: orientation (0, sin(-phi/2),
+    0, cos(-phi/2)), its covariance zeros, angular velocity (N, 3) and its diagonal covariance, linear
+    acceleration (N, 3) and its diagonal covariance -> (N, 37)."""
+    half = (-0.5 * np.asarray(tip_twist_rad, dtype=float)).tolist()
+    diagonal = lambda var: [float(var) if i % 4 == 0 else 0.0 for i in range(9)]   # noqa: E731
+    return _columns(0.0, [math.sin(h) for h in half], 0.0, [math.cos(h) for h in half], *([0.0] * 9),
+                    np.asarray(angular_velocity_rad_s, dtype=float), *diagonal(angular_rate_variance),
+                    np.asarray(linear_acceleration_mps2, dtype=float), *diagonal(acceleration_variance))
