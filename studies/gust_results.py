@@ -1,7 +1,10 @@
 """The numbers of docs/gusts.md: Kuessner/Sears fit, PSD-method vs time-domain RMS in Dryden turbulence,
 1-cos gust peaks linear vs nonlinear, turbulence above flutter.
 
-    .venv/bin/python studies/gust_results.py sears|rms|peaks|lco [--duration S] [--dt S] [--seed N]
+    .venv/bin/python studies/gust_results.py sears|rms|rms_nonlinear|peaks|lco [--duration S] [--dt S] [--seed N]
+
+rms_nonlinear runs the nonlinear and the linear wing on the same seeded gust record (sigma = 0.1 m/s)
+and reports both RMS and their paired ratio.
 
 Each part prints a JSON object (and writes it to studies/results/gust_<part>.json).
 """
@@ -50,37 +53,83 @@ def batch_rms(y: np.ndarray, batches: int = 20) -> tuple[float, float]:
     return float(np.sqrt(mean)), float(0.5 * ms.std(ddof=1) / np.sqrt(batches) / mean * np.sqrt(mean))
 
 
-def rms_paths(duration_s: float, dt_s: float, seed: int, sigma: float = 1.0, nonlinear: bool = False) -> dict:
-    """Linear (or nonlinear) hale 5+5 Wagner at 25 m/s in Dryden turbulence, L = 533.4 m: the PSD
-    integral and the Lyapunov covariance of the linear wing next to a time-domain run."""
-    wing = load_wing("hale")
-    linear = build_model(wing, 5, 5)
-    model = build_model(wing, 5, 5, nonlinear_stiffness=nonlinear, nonlinear_inertia=nonlinear)
-    spec = TurbulenceSpec("dryden", sigma, 533.4, seed)
-    psd = psd_rms(linear, 25.0, spec)
-    lyap = lyapunov_rms(linear, 25.0, spec)
+def _turbulent_run(nonlinear: bool, spec: TurbulenceSpec, duration_s: float, dt_s: float):
+    """hale 5+5 Wagner at 25 m/s from rest in `spec`, sampled every 0.05 s; the records after the first
+    500 s (the wing starts at rest, the turbulence stationary), the run's validity and wall time."""
+    model = build_model(load_wing("hale"), 5, 5, nonlinear_stiffness=nonlinear, nonlinear_inertia=nonlinear)
     start = time.perf_counter()
     # the linear wing has no validity range (its tip rms is 4.9 m at sigma = 1 m/s, beyond the third-order
-    # beam's 6.4 m limit a third of the time): no limits for it
+    # beam's 6.4 m limit a fifth of the time): no limits for it
     limits = ValidityLimits() if nonlinear else ValidityLimits(math.inf, math.inf)
     h = simulate(model, duration_s, 25.0, kick_tip_velocity_mps=0.0, turbulence=spec, dt_s=dt_s, sample_dt_s=0.05,
                  limits=limits)
-    wall = time.perf_counter() - start
-    keep = h.time_s >= 500.0  # the wing starts at rest, the turbulence stationary
-    series = {"tip_deflection_m": h.tip_deflection_m, "tip_twist_rad": h.tip_twist_rad,
-              "root_bending_moment_nm": h.root_bending_moment_nm}
-    time_domain = {}
-    for name in GUST_OUTPUTS:
-        rms, err = batch_rms(series[name][keep])
-        time_domain[name] = {"rms": rms, "stat_error_1sigma": err, "ratio_to_psd": rms / psd.rms[name]}
-    w_rms, w_err = batch_rms(h.gust_mps[keep])
-    return {"case": {"wing": "hale", "modes": [5, 5], "aero": "wagner", "nonlinear": nonlinear, "airspeed_mps": 25.0,
-                     "turbulence": "dryden", "sigma_mps": sigma, "length_m": 533.4, "seed": seed,
-                     "duration_s": duration_s, "dt_s": dt_s, "discarded_s": 500.0, "valid": h.valid},
+    keep = h.time_s >= 500.0
+    series = {"tip_deflection_m": h.tip_deflection_m[keep], "tip_twist_rad": h.tip_twist_rad[keep],
+              "root_bending_moment_nm": h.root_bending_moment_nm[keep], "gust_mps": h.gust_mps[keep]}
+    return series, h.valid, time.perf_counter() - start
+
+
+def _case(spec: TurbulenceSpec, duration_s: float, dt_s: float) -> dict:
+    """The linear wing's PSD-method and Lyapunov RMS in `spec`, with the case description."""
+    linear = build_model(load_wing("hale"), 5, 5)
+    psd = psd_rms(linear, 25.0, spec)
+    return {"case": {"wing": "hale", "modes": [5, 5], "aero": "wagner", "airspeed_mps": 25.0,
+                     "turbulence": spec.model, "sigma_mps": spec.sigma_mps, "length_m": spec.length_m,
+                     "seed": spec.seed, "duration_s": duration_s, "dt_s": dt_s, "discarded_s": 500.0},
             "psd": {"rms": psd.rms, "omega_range_rad_s": psd.omega_range_rad_s, "points": psd.points,
                     "fraction_below_0p1_rad_s": psd.fraction_below_0p1_rad_s},
-            "lyapunov": lyap, "time_domain": time_domain,
+            "lyapunov": lyapunov_rms(linear, 25.0, spec)}
+
+
+def _time_domain(series: dict, psd_rms_by_output: dict) -> dict:
+    """RMS with its statistical error of each output, and its ratio to the linear PSD figure."""
+    out = {}
+    for name in GUST_OUTPUTS:
+        rms, err = batch_rms(series[name])
+        out[name] = {"rms": rms, "stat_error_1sigma": err, "ratio_to_psd": rms / psd_rms_by_output[name]}
+    return out
+
+
+def rms_paths(duration_s: float, dt_s: float, seed: int) -> dict:
+    """Linear hale 5+5 Wagner at 25 m/s in Dryden turbulence, sigma = 1 m/s, L = 533.4 m: the PSD
+    integral and the Lyapunov covariance next to a time-domain run."""
+    spec = TurbulenceSpec("dryden", 1.0, 533.4, seed)
+    out = _case(spec, duration_s, dt_s)
+    series, valid, wall = _turbulent_run(False, spec, duration_s, dt_s)
+    w_rms, w_err = batch_rms(series["gust_mps"])
+    out["case"].update(nonlinear=False, valid=valid)
+    return {**out, "time_domain": _time_domain(series, out["psd"]["rms"]),
             "gust_rms": {"rms": w_rms, "stat_error_1sigma": w_err}, "wall_time_s": wall}
+
+
+def paired_ratio(y: np.ndarray, x: np.ndarray, batches: int = 20) -> tuple[float, float]:
+    """rms(y)/rms(x) of two records driven by the same gust, and its 1-sigma statistical error from
+    `batches` paired batch mean squares (delta method: the common gust cancels to first order)."""
+    my = np.array([np.mean(b**2) for b in np.array_split(y, batches)])
+    mx = np.array([np.mean(b**2) for b in np.array_split(x, batches)])
+    ratio = float(np.sqrt(my.mean() / mx.mean()))
+    d = my / my.mean() - mx / mx.mean()
+    return ratio, float(0.5 * ratio * d.std(ddof=1) / np.sqrt(batches))
+
+
+def rms_nonlinear(duration_s: float, dt_s: float, seed: int, sigma: float = 0.1) -> dict:
+    """The nonlinear wing at sigma = 0.1 m/s (inside its validity range) and the linear wing on the same
+    seeded gust record, next to the linear PSD integral: the RMS of each with its statistical error and
+    the paired nonlinear/linear ratio."""
+    spec = TurbulenceSpec("dryden", sigma, 533.4, seed)
+    out = _case(spec, duration_s, dt_s)
+    linear, linear_valid, linear_wall = _turbulent_run(False, spec, duration_s, dt_s)
+    nonlinear, valid, wall = _turbulent_run(True, spec, duration_s, dt_s)
+    if not np.array_equal(linear["gust_mps"], nonlinear["gust_mps"]):
+        raise RuntimeError("the linear and the nonlinear run saw different gust records")
+    w_rms, w_err = batch_rms(linear["gust_mps"])
+    out["case"].update(linear_valid=linear_valid, nonlinear_valid=valid)
+    ratios = {name: dict(zip(("ratio", "stat_error_1sigma"), paired_ratio(nonlinear[name], linear[name])))
+              for name in GUST_OUTPUTS}
+    return {**out, "linear_time_domain": _time_domain(linear, out["psd"]["rms"]),
+            "nonlinear_time_domain": _time_domain(nonlinear, out["psd"]["rms"]), "nonlinear_over_linear": ratios,
+            "gust_rms": {"rms": w_rms, "stat_error_1sigma": w_err},
+            "wall_time_s": {"linear": linear_wall, "nonlinear": wall}}
 
 
 def gust_peaks() -> dict:
@@ -131,7 +180,7 @@ def main() -> None:
     elif args.part == "rms":
         result = rms_paths(args.duration, args.dt, args.seed)
     elif args.part == "rms_nonlinear":
-        result = rms_paths(args.duration, args.dt, args.seed, sigma=0.1, nonlinear=True)
+        result = rms_nonlinear(args.duration, args.dt, args.seed)
     elif args.part == "peaks":
         result = gust_peaks()
     else:

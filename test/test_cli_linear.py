@@ -5,7 +5,10 @@ import sys
 
 import numpy as np
 import pytest
+from scipy.linalg import solve_continuous_lyapunov
 
+from wing_sim.analysis.gust_response import psd_rms
+from wing_sim.disturbances.turbulence import TurbulenceSpec
 from wing_sim.dynamics.aeroelastic import build_model
 from wing_sim.wing import load_wing
 
@@ -65,11 +68,37 @@ def test_linearize_exports_the_model_and_actuator_form(tmp_path):
     assert dc_plain[0, 0] > 0 and dc_plain[1, 0] > 0
 
 
+def test_linearize_turbulence_augmentation_variance_equals_the_psd_integral(tmp_path):
+    """--turbulence appends the Dryden filter: the stationary covariance of the exported system (its
+    own A, B_n, C; plain and actuator form) gives the tip RMS of the PSD integral over the exact
+    spectrum (analysis.gust_response.psd_rms, an independent path: a frequency grid to 1e-4 rad/s)."""
+    path = tmp_path / "turb.npz"
+    out = json.loads(wing_sim("linearize", "--speed", "25", "--modes", "5", "5", "-o", str(path), "--json",
+                              "--turbulence", "dryden:sigma=1,length=533.4").stdout)
+    data = np.load(path)
+    model = build_model(load_wing("hale"), 5, 5)
+    n = model.n_states
+    assert out["turbulence"]["filter_states"] == 2 and data["A"].shape == (n + 2, n + 2)
+    assert list(data["input_labels"][-2:]) == ["gust_velocity_mps", "turbulence_noise"]
+    assert data["output_labels"][-1] == "turbulence_velocity_mps" and str(data["turbulence"]).startswith("dryden")
+    expected = psd_rms(model, 25.0, TurbulenceSpec("dryden", 1.0, 533.4)).rms
+    for A, B, C in ((data["A"], data["B"], data["C"]), (data["A_act"], data["B_act"], data["C_act"])):
+        b = B[:, -1:]
+        P = solve_continuous_lyapunov(A, -b @ b.T)
+        rms = np.sqrt(np.diag(C @ P @ C.T))
+        assert rms[0] == pytest.approx(expected["tip_deflection_m"], rel=1e-6)
+        assert rms[1] == pytest.approx(expected["tip_twist_rad"], rel=1e-6)
+        assert rms[-1] == pytest.approx(1.0, rel=1e-9)   # the filter's own output: sigma
+    assert expected["tip_deflection_m"] == pytest.approx(4.9056, rel=1e-4)   # docs/gusts.md
+
+
 @pytest.mark.parametrize("args, message", [
     (("flutter", "--wing", "no_such_wing"), "no preset named 'no_such_wing'"),
     (("flutter", "--modes", "0", "2"), "--modes: 1..30 bending and 1..30 torsion modes, got 0 2"),
     (("flutter", "--speeds", "40:30:1"), "--speeds: expected START:STOP:STEP"),
     (("linearize", "--speed", "-3", "-o", "x.npz"), "--speed: must be a positive airspeed"),
+    (("linearize", "--speed", "25", "-o", "x.npz", "--turbulence", "dryden:sigma=-1"), "--turbulence: sigma: must be"),
+    (("linearize", "--speed", "25", "-o", "x.npz", "--turbulence", "dryden:scale=3"), "--turbulence: unknown key 'scale'"),
 ])
 def test_cli_errors_are_one_line_and_nonzero(args, message):
     proc = wing_sim(*args, check=False)

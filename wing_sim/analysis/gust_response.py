@@ -21,10 +21,11 @@ import numpy as np
 from scipy.linalg import solve_continuous_lyapunov
 
 from wing_sim.disturbances.turbulence import TurbulenceSpec, shaping_filter
+from wing_sim.dynamics.aeroelastic import LinearSystem
 from wing_sim.structure.beam_modes import bending_shapes
 
 __all__ = ["GUST_OUTPUTS", "gust_output_matrix", "frequency_response", "psd_rms", "lyapunov_rms", "GustRMS",
-           "response_peaks", "series_peaks"]
+           "response_peaks", "series_peaks", "with_turbulence_filter", "TURBULENCE_NOISE", "TURBULENCE_VELOCITY"]
 
 GUST_OUTPUTS = ("tip_deflection_m", "tip_twist_rad", "root_bending_moment_nm")
 
@@ -92,16 +93,38 @@ def psd_rms(model, airspeed_mps: float, spec: TurbulenceSpec, omega_min_rad_s: f
     return GustRMS(rms, (omega_min_rad_s, omega_max_rad_s), points, below)
 
 
+TURBULENCE_NOISE = "turbulence_noise"            # input label: unit-intensity white noise of the filter
+TURBULENCE_VELOCITY = "turbulence_velocity_mps"  # output label: the filter's vertical gust velocity, m/s
+
+
+def with_turbulence_filter(system: LinearSystem, gust_input: int, spec: TurbulenceSpec) -> LinearSystem:
+    """`system` (at its airspeed) augmented with the turbulence shaping filter of `spec`
+    (`disturbances.turbulence.shaping_filter`: dx_f/dt = A_f x_f + B_f n, w_turb = C_f x_f, m/s).
+
+    The filter output drives the gust column B_w (input `gust_input`) in addition to that input, which
+    stays (an external gust adds to the turbulence). States: the wing's, then turbulence_filter_1..m;
+    inputs: the wing's, then `turbulence_noise` (n, unit-intensity white noise: E[n(t) n(t')] =
+    delta(t - t')); outputs: the wing's, then `turbulence_velocity_mps`. The stationary covariance
+    A P + P A^T + B_n B_n^T = 0 of the result gives the output variances in that turbulence."""
+    Af, Bf, Cf = shaping_filter(spec, system.airspeed_mps)
+    n, m = system.A.shape[0], Af.shape[0]
+    n_in, n_out = system.B.shape[1], system.C.shape[0]
+    A = np.block([[system.A, system.B[:, [gust_input]] @ Cf], [np.zeros((m, n)), Af]])
+    B = np.block([[system.B, np.zeros((n, 1))], [np.zeros((m, n_in)), Bf]])
+    C = np.block([[system.C, np.zeros((n_out, m))], [np.zeros((1, n)), Cf]])
+    D = np.block([[system.D, np.zeros((n_out, 1))], [np.zeros((1, n_in + 1))]])
+    return LinearSystem(A, B, C, D, (*system.state_labels, *(f"turbulence_filter_{k + 1}" for k in range(m))),
+                        (*system.input_labels, TURBULENCE_NOISE), (*system.output_labels, TURBULENCE_VELOCITY),
+                        system.airspeed_mps)
+
+
 def lyapunov_rms(model, airspeed_mps: float, spec: TurbulenceSpec) -> dict:
     """RMS of GUST_OUTPUTS from the stationary covariance of the wing driven by the shaping filter
-    (A_aug P + P A_aug^T + B_n B_n^T = 0): the filter's spectrum, no frequency grid."""
-    ls = model.linear_system(airspeed_mps)
-    Af, Bf, Cf = shaping_filter(spec, airspeed_mps)
-    n, m = ls.A.shape[0], Af.shape[0]
-    A = np.block([[ls.A, ls.B[:, [model.gust_input]] @ Cf], [np.zeros((m, n)), Af]])
-    B = np.vstack([np.zeros((n, 1)), Bf])
-    P = solve_continuous_lyapunov(A, -B @ B.T)
-    C = np.hstack([gust_output_matrix(model), np.zeros((3, m))])
+    (`with_turbulence_filter`; A_aug P + P A_aug^T + B_n B_n^T = 0): the filter's spectrum, no frequency grid."""
+    aug = with_turbulence_filter(model.linear_system(airspeed_mps), model.gust_input, spec)
+    B = aug.B[:, [-1]]
+    P = solve_continuous_lyapunov(aug.A, -B @ B.T)
+    C = np.hstack([gust_output_matrix(model), np.zeros((3, aug.A.shape[0] - model.n_states))])
     var = np.diag(C @ P @ C.T)
     return {name: float(np.sqrt(v)) for name, v in zip(GUST_OUTPUTS, var)}
 
