@@ -158,12 +158,16 @@ class RunInputs:
     """What a run applies, as functions of simulated time t (s) at the start of each tick: airspeed
     given to the model (m/s), flap commands (rad, one per flap, or None), kick instants (s) with the
     tip-velocity impulse (m/s) of each, and the vertical gust (a GustInput of 1-cos gusts and seeded
-    turbulence on the run's clock, as the node's, or None)."""
+    turbulence on the run's clock, as the node's, or None). steady: airspeed and flap command are
+    constant over the run, so the stretches between kicks, shape and diagnostics ticks are stepped in
+    compiled calls (Simulator.record / record_gust: the same arithmetic as tick-by-tick steps) while
+    the servos rest on their command."""
 
     airspeed_mps: Callable[[float], float]
     flap_command_rad: Callable[[float], Sequence[float] | None] = lambda t: None
     kicks: tuple = ()
     gust: GustInput | None = None
+    steady: bool = False
 
 
 def _diagnostic_values(sim, st, airspeed: float, flutter: float, divergence: float) -> tuple[int, str, dict]:
@@ -210,11 +214,23 @@ class _Block:
         self.extras: dict[int, list] = {}
 
     def add(self, st, airspeed, rate, command, kick, gust) -> None:
+        """One tick from its SimState."""
         self.rows.append((st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
                           st.tip_twist_rate_rad_s, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm,
                           airspeed, rate, kick, gust))
         self.eta.append(st.eta), self.eta_d.append(st.eta_d), self.command.append(command)
         self.flap.append(st.flap_rad), self.flap_rate.append(st.flap_rate_rad_s)
+
+    def add_recorded(self, sim, first_tick: int, rows: np.ndarray, airspeed, command, kick, gust) -> None:
+        """Ticks first_tick + 1.. from recorded states (rows of n_states), the outputs by the Simulator's
+        own tip/root_loads (as SimState has them); servos at rest, airspeed rate 0; kick on the first."""
+        n, dt = sim.model.structure.basis.n_modes, sim.dt_s
+        flap, flap_rate = sim.actuator.beta.copy(), sim.actuator.beta_t.copy()
+        for j, x in enumerate(rows):
+            self.rows.append(((first_tick + j + 1) * dt, *sim.tip(x), *sim.root_loads(x), airspeed, 0.0,
+                              kick if j == 0 else 0.0, gust[j]))
+            self.eta.append(x[:n]), self.eta_d.append(x[n:2 * n]), self.command.append(command)
+            self.flap.append(flap), self.flap_rate.append(flap_rate)
 
     def extra(self, topic: str, msgtype: str, data: bytes) -> None:
         """A message written after the current tick's state messages."""
@@ -274,7 +290,9 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
     gust = inputs.gust if inputs.gust is not None and inputs.gust.active else None
     block, tips = _Block(), []
     previous = float(inputs.airspeed_mps(sim.time_s))
-    for _ in range(n_ticks):
+    every = [e for e in (shape_every, diag_every) if e]
+    end = sim.ticks + n_ticks
+    while sim.ticks < end:
         t0 = sim.time_s
         airspeed = float(inputs.airspeed_mps(t0))
         command = inputs.flap_command_rad(t0)
@@ -282,14 +300,27 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         kick = kicks.get(sim.ticks, 0.0)
         if kick:
             sim.kick(tip_velocity_mps=kick)
-        if gust is not None:                  # as the node: turbulence and 1-cos gusts on the simulator's clock
-            gust.ticks = sim.ticks
-            sim.step(airspeed, command, gust.pair(airspeed))
+        if inputs.steady and sim.actuator.settled_on(command):
+            first = sim.ticks
+            stop = min([end, *(k for k in kicks if k > first), *((first // e + 1) * e for e in every)])
+            if gust is not None:
+                gust.ticks = first
+                w = gust.series(stop - first, airspeed)
+                rows = sim.record_gust(w, 1, airspeed)
+                w_end = w[1:]
+            else:
+                rows = sim.record(stop - first, 1, airspeed)
+                w_end = np.full(stop - first, sim.gust_mps)
+            block.add_recorded(sim, first, rows, airspeed, command, kick, w_end)
         else:
-            sim.step(airspeed, command)
-        st = sim.state()
-        block.add(st, airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
+            if gust is not None:              # as the node: turbulence and 1-cos gusts on the simulator's clock
+                gust.ticks = sim.ticks
+                sim.step(airspeed, command, gust.pair(airspeed))
+            else:
+                sim.step(airspeed, command)
+            block.add(sim.state(), airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
         previous = airspeed
+        st = sim.state()
         if shape_every and st.ticks % shape_every == 0:
             s_m, v_m, _ = sim.shape(int(shape_points))
             block.extra(names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(

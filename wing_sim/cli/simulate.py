@@ -296,7 +296,8 @@ def _run_bag(args, model, speed, flap_command, limits, gusts=(), turbulence=None
     sim = Simulator(model, dt_s=args.dt, limits=limits, min_substeps=args.substeps)
     inputs = RunInputs(speed if callable(speed) else (lambda t: speed),
                        flap_command if callable(flap_command) else (lambda t: flap_command),
-                       tuple((t, args.kick) for t in kicks if args.kick), GustInput(args.dt, turbulence, gusts))
+                       tuple((t, args.kick) for t in kicks if args.kick), GustInput(args.dt, turbulence, gusts),
+                       steady=not (callable(speed) or callable(flap_command)))
     import time
 
     start = time.perf_counter()

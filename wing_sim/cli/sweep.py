@@ -147,7 +147,8 @@ def _write_bags(directory: str, specs: list[dict], results: list[dict]) -> None:
         sim = Simulator(model_of(spec), dt_s=spec["dt_s"], limits=limits, min_substeps=spec["substeps"])
         speed, kick = float(spec["airspeed_mps"]), float(spec["kick_tip_velocity_mps"])
         path = out / f"run{r['index']:03d}_{speed:.2f}mps"
-        run_to_bag(path, sim, spec["duration_s"], RunInputs(lambda t, u=speed: u, kicks=((0.0, kick),) if kick else ()),
+        inputs = RunInputs(lambda t, u=speed: u, kicks=((0.0, kick),) if kick else (), steady=True)
+        run_to_bag(path, sim, spec["duration_s"], inputs,
                    parameters={"bending_modes": spec["bending_modes"], "torsion_modes": spec["torsion_modes"],
                                "aero_model": spec["aero_model"], "rate_hz": round(1.0 / spec["dt_s"]),
                                "real_time_factor": 0.0})
