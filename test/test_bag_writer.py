@@ -196,7 +196,7 @@ def test_steady_run_in_compiled_stretches_writes_the_tick_by_tick_bag(tmp_path, 
     """RunInputs(steady=True) (compiled stretches between kicks, shape and diagnostics ticks) and the
     tick-by-tick run that test_simulate_bag_equals_node_and_recorder holds against the node: the same
     topics and counts, every decoded value equal to 1e-12, above flutter (33 m/s, kicks at 0 and
-    0.7 s, 1.5 s), with and without seeded turbulence and a 1-cos gust."""
+    0.7 s, 2.5 s: over two serialization blocks), with and without seeded turbulence and a 1-cos gust."""
     from wing_sim.bags.tools import read_messages, summarize
     from wing_sim.bags.writer import RunInputs, run_to_bag
     from wing_sim.disturbances.discrete import parse_gust
@@ -210,10 +210,11 @@ def test_steady_run_in_compiled_stretches_writes_the_tick_by_tick_bag(tmp_path, 
         g = GustInput(sim.dt_s, parse_turbulence("dryden:sigma=1,length=100,seed=3"),
                       (parse_gust("1cos:amplitude=2,gradient=10,start=0.2"),)) if gust else None
         bags[steady] = tmp_path / f"steady_{steady}"
-        run_to_bag(bags[steady], sim, 1.5, RunInputs(lambda t: 33.0, kicks=((0.0, 0.5), (0.7, -0.3)), gust=g,
+        run_to_bag(bags[steady], sim, 2.5, RunInputs(lambda t: 33.0, kicks=((0.0, 0.5), (0.7, -0.3)), gust=g,
                                                      steady=steady))
     a, b = ({t.name: (t.type, t.count) for t in summarize(bags[s]).topics} for s in (False, True))
-    assert a == b and a[topics.fully_qualified(topics.TIP_STATE)][1] == 1500
+    assert a == b and a[topics.fully_qualified(topics.TIP_STATE)][1] == 2500
+    assert (a[topics.fully_qualified(topics.WING_SHAPE)][1], a[topics.fully_qualified(topics.DIAGNOSTICS)][1]) == (50, 2)
     for name in a:
         for x, y in zip(*([msg for _, _, _, msg in read_messages(bags[s], [name])] for s in (False, True))):
             _same(x, y, name)

@@ -146,6 +146,47 @@ class BagFile:
         self._writer.write(self.connection(topic, msgtype), int(t_ns), data)
         self.counts[topic] += 1
 
+    def write_ticks(self, streams: list, stamps_ns: np.ndarray) -> None:
+        """Write N ticks of fixed-size messages, interleaved tick by tick: streams [(topic, msgtype,
+        (N, size) uint8 CDR messages)], bag times stamps_ns (N,). The MCAP message records of the
+        whole block are built with numpy and appended to rosbags' open chunk with its index entries
+        and counts (what rosbags' MCAP writer does per message); other storages: message by message."""
+        storage, n = getattr(self._writer, "storage", None), len(stamps_ns)
+        chunk = getattr(storage, "chunk", None)
+        if n == 0 or not all(hasattr(x, a) for x, a in ((storage, "channel_stats"), (chunk, "bio"), (chunk, "msgs"))):
+            for i, t_ns in enumerate(np.asarray(stamps_ns).tolist()):
+                for topic, msgtype, data in streams:
+                    self.write_bytes(topic, msgtype, t_ns, data[i].tobytes())
+            return
+        ts = np.asarray(stamps_ns, dtype=np.int64)
+        header = 1 + 8 + 2 + 4 + 8 + 8            # opcode, record length, channel id, sequence, log and publish time
+        sizes = [header + data.shape[1] for _, _, data in streams]
+        row = np.empty((n, sum(sizes)), dtype=np.uint8)
+        base, col = chunk.bio.tell(), 0
+        for (topic, msgtype, data), size in zip(streams, sizes):
+            conn = self.connection(topic, msgtype)
+            row[:, col] = 0x05
+            row[:, col + 1:col + 9].view("<u8")[:, 0] = size - 9
+            row[:, col + 9:col + 11].view("<u2")[:, 0] = conn.id
+            row[:, col + 11:col + 15] = 0
+            row[:, col + 15:col + 23].view("<i8")[:, 0] = ts
+            row[:, col + 23:col + 31].view("<i8")[:, 0] = ts
+            row[:, col + header:col + size] = data
+            chunk.msgs[conn.id].extend(zip(ts.tolist(), (base + col + row.shape[1] * np.arange(n)).tolist()))
+            storage.channel_stats[conn.id] += n
+            self._writer.counts[conn.id] += n
+            self.counts[topic] += n
+            col += size
+        chunk.bio.write(row.tobytes())
+        first, last = int(ts.min()), int(ts.max())
+        for owner in (storage, chunk):
+            owner.message_start_time = min(first, owner.message_start_time)
+            owner.message_end_time = max(last, owner.message_end_time)
+        self._writer.min_timestamp = min(first, self._writer.min_timestamp)
+        self._writer.max_timestamp = max(last, self._writer.max_timestamp)
+        if chunk.bio.tell() > 2**20:
+            storage.close_chunk()
+
     def close(self, custom_data: dict | None = None) -> dict[str, int]:
         for key, value in (custom_data or {}).items():
             self._writer.set_custom_data(str(key), str(value))
@@ -249,13 +290,13 @@ class _Block:
                       c["airspeed"], c["rate"], np.array(self.command), np.array(self.flap), np.array(self.flap_rate),
                       c["kick"], c["gust"])}
         ns = cdr.stamps_ns(c["time_s"])
-        streams = [(names[e], e.type, templates[e].messages(values[e], ns)) for e in STATE_TOPICS]
-        write = bag.write_bytes
-        for i, t_ns in enumerate(ns.tolist()):
-            for topic, msgtype, data in streams:
-                write(topic, msgtype, t_ns, data[i])
+        streams = [(names[e], e.type, templates[e].fill(values[e], ns)) for e in STATE_TOPICS]
+        start = 0
+        for i in sorted({*self.extras, len(ns) - 1}):      # ticks up to each one with extra messages
+            bag.write_ticks([(topic, msgtype, data[start:i + 1]) for topic, msgtype, data in streams], ns[start:i + 1])
             for topic, msgtype, data in self.extras.get(i, ()):
-                write(topic, msgtype, t_ns, data)
+                bag.write_bytes(topic, msgtype, int(ns[i]), data)
+            start = i + 1
         tip = np.column_stack([c["time_s"], c["v"], c["phi"], c["v_d"], c["phi_d"]])
         self.__init__()
         return tip
