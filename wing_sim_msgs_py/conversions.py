@@ -29,6 +29,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from visualization_msgs.msg import Marker
 
 from wing_sim_msgs_py import layouts, topics
+from wing_sim_msgs_py.topics import ERROR, OK, STALE, WARN  # DiagnosticStatus levels, re-exported
 
 __all__ = [
     "stamp", "seconds", "message_class",
@@ -43,8 +44,6 @@ __all__ = [
     "DiagnosticRecord", "diagnostics_msg", "diagnostics_from_msg", "OK", "WARN", "ERROR", "STALE",
     "clock_msg", "clock_from_msg", "RecorderProgress", "recorder_progress_msg", "recorder_progress_from_msg",
 ]
-
-OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels as ints
 
 
 # ---------------------------------------------------------------- time

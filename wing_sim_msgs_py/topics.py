@@ -11,6 +11,7 @@ from dataclasses import dataclass
 __all__ = [
     "NODE_NAME", "CONTROLLER_NODE_NAME", "FRAME_ROOT", "FRAME_TIP", "TIP_IMU", "CONTROL_SURFACES_STAMPED", "ENABLE",
     "TIP_JOINTS", "GUST_JOINT", "DIAGNOSTIC_NAME", "HARDWARE_ID", "SHAPE_NAMESPACE",
+    "OK", "WARN", "ERROR", "STALE",
     "Endpoint", "AIRSPEED", "CONTROL_SURFACES", "TIP_STATE", "MODAL_STATE", "TIP_POSE", "ROOT_LOADS",
     "WING_SHAPE", "APPLIED_INPUTS", "DIAGNOSTICS", "CLOCK", "RESET", "PAUSE", "KICK", "RECORDER_PROGRESS",
     "GUST", "TRIGGER_GUST",
@@ -30,6 +31,7 @@ CONTROLLER_NODE_NAME = "wing_sim_controller"
 TIP_JOINTS = ("tip_deflection", "tip_twist")
 DIAGNOSTIC_NAME = "simulation"   # DiagnosticStatus.name is "<node name>: simulation"
 HARDWARE_ID = "wing_sim"
+OK, WARN, ERROR, STALE = 0, 1, 2, 3   # DiagnosticStatus levels as ints
 SHAPE_NAMESPACE = "wing_shape"   # Marker.ns of the elastic-axis LINE_STRIP
 GUST_JOINT = "gust_velocity"     # last joint of ~/applied_inputs (recordings made before it have none)
 

@@ -3,12 +3,14 @@ ranges, how a change applies, their cross-checks, and the Simulator a parameter 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from wing_sim.dynamics.aeroelastic import NODE_AERO_MODELS
 
 __all__ = ["AERO_MODELS", "PARAMETER_TABLE", "PARAMETER_DEFAULTS", "REBUILD_PARAMETERS", "RECORDED_PARAMETERS",
            "TURBULENCE_MODES", "TURBULENCE_PARAMETERS", "turbulence_spec", "validate_parameters",
-           "build_simulator", "linear_stability_speeds", "sensor_noise"]
+           "build_simulator", "linear_stability_speeds", "sensor_noise", "PACING_PARAMETERS",
+           "SENSOR_NOISE_PARAMETERS", "ParameterChange", "plan_change"]
 
 AERO_MODELS = NODE_AERO_MODELS  # the subset of the library's registry that the node offers
 TURBULENCE_MODES = ("off", "dryden", "von_karman")
@@ -64,6 +66,9 @@ PARAMETER_DEFAULTS = {k: v[0] for k, v in PARAMETER_TABLE.items()}
 REBUILD_PARAMETERS = tuple(k for k, v in PARAMETER_TABLE.items() if v[2] == "rebuild")
 # stored with a recording (bag custom_data): what defines the model, and the pacing it ran at
 RECORDED_PARAMETERS = REBUILD_PARAMETERS + ("real_time_factor",)
+PACING_PARAMETERS = ("real_time_factor", "max_catchup_ticks", "rate_hz")       # a change restarts the schedule
+SENSOR_NOISE_PARAMETERS = ("sensor_noise_acceleration", "sensor_noise_angular_rate", "sensor_noise_root_moment",
+                           "sensor_noise_seed")                                 # a change rebuilds the sensor model
 
 
 def validate_parameters(values: dict) -> str | None:
@@ -112,6 +117,38 @@ def validate_parameters(values: dict) -> str | None:
         return ("realtime_priority needs real_time_factor > 0: a free-running loop at real-time priority "
                 "would starve the machine")
     return None
+
+
+@dataclass
+class ParameterChange:
+    """A requested change of the running parameter set: the would-be set `new`, the names whose value
+    `changed`, and why it is refused (`reason`, None: it may apply; a rebuild can still fail)."""
+
+    new: dict
+    changed: set
+    reason: str | None
+
+    @property
+    def rebuild(self) -> set:
+        """The changed parameters that rebuild the model."""
+        return self.changed & set(REBUILD_PARAMETERS)
+
+
+def plan_change(values: dict, updates: dict) -> ParameterChange:
+    """Check the parameter `updates` (name: value; names outside PARAMETER_TABLE are ignored) against
+    the running set `values`: the whole would-be set is validated, and start-up-only ones are refused."""
+    new = dict(values)
+    for name, value in updates.items():
+        if name in PARAMETER_TABLE:
+            new[name] = list(value) if name == "airspeed_limits" else value
+    changed = {k for k in PARAMETER_TABLE if new[k] != values[k]}
+    if not changed:
+        return ParameterChange(new, changed, None)
+    reason = validate_parameters(new)
+    startup_only = sorted(k for k in changed if PARAMETER_TABLE[k][2] == "startup")
+    if reason is None and startup_only:
+        reason = f"{', '.join(startup_only)} can only be chosen at start-up; restart the node"
+    return ParameterChange(new, changed, reason)
 
 
 def build_simulator(values: dict):

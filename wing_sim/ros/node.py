@@ -18,20 +18,20 @@ at the next tick; bad inputs are refused (or flaps saturated), counted and logge
 a non-finite or invalid model state holds the node in an ERROR diagnostic state until ~/reset, and
 no non-finite value is ever published.
 
-Names, QoS and message layouts come from wing_sim_msgs_py only.
+Names, QoS and message layouts come from wing_sim_msgs_py only. This module is the rclpy node over
+plain logic: pacing, lockstep, health/diagnostics verdicts, parameter checks, identity, the rerun
+sink and the command line live in `wing_sim.realtime`; parameter declaration, command intake and the
+per-tick state messages in `wing_sim.ros.parameters`, `.commands` and `.state_messages`.
 """
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import rclpy
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.callback_groups import CallbackGroup
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -44,79 +44,39 @@ from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.gust_input import GustInput
 from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
+from wing_sim.realtime.command_line import command_line
+from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_finite, status
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
+from wing_sim.realtime.instance import NodeInstance
+from wing_sim.realtime.lockstep import Lockstep
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
-    AERO_MODELS,
+    PACING_PARAMETERS,
     PARAMETER_TABLE,
     REBUILD_PARAMETERS,
-    TURBULENCE_MODES,
+    SENSOR_NOISE_PARAMETERS,
     TURBULENCE_PARAMETERS,
     build_simulator,
     linear_stability_speeds,
+    plan_change,
     sensor_noise,
     turbulence_spec,
     validate_parameters,
 )
+from wing_sim.realtime.rerun_recording import RerunRecording
+from wing_sim.realtime.timing_log import TimingLog
+from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
+from wing_sim.ros.parameters import declare_parameters, parameter_values
+from wing_sim.ros.state_messages import publish_state
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
 __all__ = ["WingSimNode", "run_node", "main"]
 
 
-@dataclass
-class TimingLog:
-    """Per-tick record kept when `WingSimNode(record_timing=True)` (for bench/node_timing.py):
-    wall time at tick completion (s), scheduled wall time of the tick (s), Simulator.step compute
-    time (s, wall clock; step_cpu_s: the stepping thread's CPU time, which leaves out preemption by
-    other threads and processes), whole tick time with publishing (s), ticks of the wake-up the
-    tick belonged to."""
-
-    done_s: list = field(default_factory=list)
-    scheduled_s: list = field(default_factory=list)
-    step_s: list = field(default_factory=list)
-    step_cpu_s: list = field(default_factory=list)
-    tick_s: list = field(default_factory=list)
-    batch: list = field(default_factory=list)
-
-
-class PolledGroup(CallbackGroup):
-    """Callback group that no executor waits on or runs: the node takes the messages of these
-    subscriptions itself (`WingSimNode.take_commands`)."""
-
-    def can_execute(self, entity) -> bool:
-        return False
-
-    def beginning_execution(self, entity) -> bool:
-        return False
-
-    def ending_execution(self, entity) -> None:
-        pass
-
-
-MAX_TAKE_PER_CALL = 500     # commands taken at most per take_commands call
-TAKE_BUDGET_PERIODS = 0.25  # ... and for at most this fraction of a tick period: a flood cannot starve the ticks
+TAKE_BUDGET_PERIODS = 0.25  # commands are taken for at most this fraction of a tick period: a flood cannot starve the ticks
 POLL_WHILE_IDLE_S = 0.01    # paused or in ERROR: commands are still taken (and counted) this often
 DUPLICATE_WATCH_S = 10.0    # an older node of the same name seen this long after start: refuse
-PACING_WARN_RATIO = 0.9     # achieved / requested real-time factor below which /diagnostics says WARN
-PACING_ERROR_RATIO = 0.5    # ... and ERROR (the node keeps stepping: the level reports, it does not halt)
-PACING_MIN_WINDOW_S = 0.5   # shorter diagnostics windows keep the previous pacing verdict
-
-
-def _finite_or_none(value):
-    """Diagnostic values: a float that is not finite (no samples yet, no flutter speed) reads 'none'."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return "none"
-    return value
-
-
-def _state_is_finite(st) -> bool:
-    """Every number a tick would publish from the SimState `st` is finite."""
-    scalars = (st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s,
-               st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm)
-    return all(math.isfinite(x) for x in scalars) and bool(
-        np.all(np.isfinite(st.eta)) and np.all(np.isfinite(st.eta_d)) and np.all(np.isfinite(st.flap_rad))
-        and np.all(np.isfinite(st.flap_rate_rad_s)))
 
 
 class WingSimNode(Node):
@@ -124,16 +84,14 @@ class WingSimNode(Node):
 
     def __init__(self, node_name: str = topics.NODE_NAME, *, record_timing: bool = False, **node_kwargs):
         super().__init__(node_name, **node_kwargs)
-        self._declare_parameters()
-        values = self._parameter_values()
+        declare_parameters(self)
+        values = parameter_values(self)
         reason = validate_parameters(values)
         if reason:
             raise ValueError(f"wing_sim: invalid parameters: {reason}")
         self._values = values
         self._sim = build_simulator(values)          # raises with the library's message on a bad wing etc.
-        self._rerun_segment = 0                       # saved recording n of this run: PATH, then name.n.rrd
-        self._closed_rerun: list = []                 # ended recordings whose footer may still be written
-        self._rerun = self._open_rerun(values)
+        self._rerun_recording = RerunRecording(values, self._sim, self.get_logger().info)
         self.counters = InputCounters()
         self.timing = TimingLog() if record_timing else None
         self._step_stats = RingStats()
@@ -146,17 +104,12 @@ class WingSimNode(Node):
         self._error: str | None = None
         self._kick_pending = 0.0
         self._stop = False
-        self.lockstep_timeouts = 0               # lockstep waits that ended without the command
-        self._lockstep_since: float | None = None
-        self._published_wall: dict[int, float] = {}   # tick -> wall time its state was published
-        self._latency_stats = RingStats()
+        self._lockstep = Lockstep()
         self.refused: str | None = None               # why run() gave up at start-up (duplicate name)
         self.duplicate: str | None = None             # another node of this name seen (its diagnostics)
-        self._fqn = self.get_fully_qualified_name()
-        self._instance = f"{os.getpid()}-{os.urandom(4).hex()}"
-        self._started_unix_s = time.time()
+        self._identity = NodeInstance(self.get_fully_qualified_name())
         self.withheld_ticks = 0                       # ticks whose non-finite state was not published
-        self._pacing_level, self._pacing_ratio = cv.OK, 1.0
+        self._pacing = PacingMonitor()
         self._reset_inputs()
         self._model_changed()
 
@@ -193,82 +146,55 @@ class WingSimNode(Node):
             f"{values['rate_hz']} Hz, real_time_factor {values['real_time_factor']}, {self._sim.n_flaps} flap(s)")
 
     # ------------------------------------------------------------------ parameters
-    def _declare_parameters(self) -> None:
-        for name, (default, text, kind, rng) in PARAMETER_TABLE.items():
-            extra = {"rebuild": " (a change rebuilds the model and resets it)",
-                     "startup": " (start-up only)", "live": ""}[kind]
-            d = ParameterDescriptor(description=text + extra)
-            if rng is not None and isinstance(default, float):
-                d.floating_point_range = [FloatingPointRange(from_value=float(rng[0]), to_value=float(rng[1]), step=0.0)]
-            elif rng is not None and isinstance(default, int) and not isinstance(default, bool):
-                d.integer_range = [IntegerRange(from_value=int(rng[0]), to_value=int(rng[1]), step=1)]
-            if name == "airspeed_limits":
-                d.additional_constraints = "two values, 0 <= min < max, m/s"
-            if name == "aero_model":
-                d.additional_constraints = "one of " + ", ".join(AERO_MODELS)
-            if name == "turbulence_model":
-                d.additional_constraints = "one of " + ", ".join(TURBULENCE_MODES)
-            self.declare_parameter(name, default, d)
-
-    def _parameter_values(self) -> dict:
-        out = {}
-        for name in PARAMETER_TABLE:
-            v = self.get_parameter(name).value
-            out[name] = list(v) if name == "airspeed_limits" else v
-        return out
-
     def _on_set_parameters(self, params) -> SetParametersResult:
         """Validate the whole would-be parameter set; rebuild the model if needed (on this thread,
         between ticks); refuse with a reason if anything does not apply."""
-        new = dict(self._values)
-        for p in params:
-            if p.name not in PARAMETER_TABLE:
-                continue
-            new[p.name] = list(p.value) if p.name == "airspeed_limits" else p.value
-        changed = {k for k in PARAMETER_TABLE if new[k] != self._values[k]}
-        if not changed:
+        change = plan_change(self._values, {p.name: p.value for p in params})
+        if not change.changed:
             return SetParametersResult(successful=True)
-        reason = validate_parameters(new)
-        startup_only = sorted(k for k in changed if PARAMETER_TABLE[k][2] == "startup")
-        if reason is None and startup_only:
-            reason = f"{', '.join(startup_only)} can only be chosen at start-up; restart the node"
-        if reason is None and changed & set(REBUILD_PARAMETERS):
-            try:
-                sim = build_simulator(new)
-            except Exception as exc:  # any failure to build leaves the running model untouched
-                reason = f"model not rebuilt ({', '.join(sorted(changed & set(REBUILD_PARAMETERS)))}): {exc}"
-            else:
-                self._sim = sim
-                self._error = None
-                self._values = new
-                if self._rerun is not None:      # new modes and time from 0: a new recording, next file
-                    self._close_rerun(wait=False)
-                    self._rerun_segment += 1
-                    self._rerun = self._open_rerun(new)
-                self._reset_inputs()
-                self._collector.refreeze()       # the old model's reference cycles are freed
-                self._model_changed()
-                self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
+        reason = change.reason
+        if reason is None and change.rebuild:
+            reason = self._rebuild(change.new, change.changed)
         if reason is not None:
             self.get_logger().warning(f"parameter change refused: {reason}")
             return SetParametersResult(successful=False, reason=reason)
+        self._values = change.new
+        self._apply_live(change.new, change.changed)
+        return SetParametersResult(successful=True)
+
+    def _rebuild(self, new: dict, changed: set) -> str | None:
+        """Build the model of the parameter set `new` and reset to rest on it; returns why it was not
+        rebuilt (the running model is then untouched), or None."""
+        try:
+            sim = build_simulator(new)
+        except Exception as exc:  # any failure to build leaves the running model untouched
+            return f"model not rebuilt ({', '.join(sorted(changed & set(REBUILD_PARAMETERS)))}): {exc}"
+        self._sim = sim
+        self._error = None
         self._values = new
+        self._rerun_recording.restart(new, sim)   # new modes and time from 0: a new recording, next file
+        self._reset_inputs()
+        self._collector.refreeze()       # the old model's reference cycles are freed
+        self._model_changed()
+        self.get_logger().info(f"model rebuilt for {sorted(changed)}; state reset to rest")
+        return None
+
+    def _apply_live(self, new: dict, changed: set) -> None:
+        """Apply the accepted live changes of `changed` (the parameter set is already `new`)."""
         if changed & set(TURBULENCE_PARAMETERS):   # the generator restarts from its seed at this tick
             self._gust_input = GustInput(1.0 / new["rate_hz"], turbulence_spec(new), self._gust_input.gusts)
-        if changed & {"real_time_factor", "max_catchup_ticks", "rate_hz"}:
+        if changed & set(PACING_PARAMETERS):
             old = self._pacer
             self._pacer = Pacer(new["rate_hz"], new["real_time_factor"], new["max_catchup_ticks"])
             self._pacer.overruns, self._pacer.resyncs = old.overruns, old.resyncs
             self._pacer.anchor(time.monotonic(), self._ticks)
-        if changed & {"sensor_noise_acceleration", "sensor_noise_angular_rate", "sensor_noise_root_moment",
-                      "sensor_noise_seed"}:
+        if changed & set(SENSOR_NOISE_PARAMETERS):
             self._sensors = SensorModel(self._sim.model, sensor_noise(new))
         if "publish_clock" in changed:
             self._set_clock_publisher(new["publish_clock"])
         if "airspeed_limits" in changed:
             lo, hi = new["airspeed_limits"]
             self._airspeed_target = float(np.clip(self._airspeed_target, lo, hi))
-        return SetParametersResult(successful=True)
 
     def set_parameters_atomically(self, parameter_list):
         """rclpy's own refusal of an undeclared name reads 'undeclared parameter(s): []' (it loses the
@@ -299,6 +225,16 @@ class WingSimNode(Node):
         return self._ticks
 
     @property
+    def lockstep_timeouts(self) -> int:
+        """Lockstep waits that ended without the command."""
+        return self._lockstep.timeouts
+
+    @property
+    def _rerun(self):
+        """The open rerun stream (None when the rerun parameter is off)."""
+        return self._rerun_recording.stream
+
+    @property
     def error(self) -> str | None:
         """Why the node is in ERROR (None when it is not)."""
         return self._error
@@ -311,7 +247,7 @@ class WingSimNode(Node):
         self._flap_command = np.zeros(self._sim.n_flaps)
         self._kick_pending = 0.0
         self._ticks = int(self._sim.state().ticks)
-        self._command_tick = -1                  # tick whose measurement the last stamped command answered
+        self._lockstep.reset()
         if hasattr(self, "_sensors"):
             self._sensors.reset()
         self._gust_external = 0.0                    # the last accepted ~/gust, m/s
@@ -333,24 +269,7 @@ class WingSimNode(Node):
         """Take the queued command messages (at most `limit`, and for at most TAKE_BUDGET_PERIODS of
         a tick period), check and apply them in arrival order (per topic, topics in turn); count the messages lost before each
         (sequence gaps). What is left stays queued for the next call. Returns how many were taken."""
-        taken = 0
-        deadline = time.perf_counter() + TAKE_BUDGET_PERIODS / self._values["rate_hz"]
-        pending = list(self._commands)
-        while pending and taken < limit and (taken == 0 or time.perf_counter() < deadline):
-            for entry in list(pending):        # one message per topic in turn: no topic starves the other
-                sub, handler, dropped, gaps = entry
-                with sub.handle:
-                    item = sub.handle.take_message(sub.msg_type, sub.raw)
-                if item is None:
-                    pending.remove(entry)
-                    continue
-                msg, info = item
-                lost = gaps.observe(info.get("publication_sequence_number"))
-                if lost:
-                    setattr(self.counters, dropped, getattr(self.counters, dropped) + lost)
-                handler(msg)
-                taken += 1
-        return taken
+        return take_commands(self._commands, self.counters, limit, TAKE_BUDGET_PERIODS / self._values["rate_hz"])
 
     def _refuse(self, what: str, kind: str, reason: str) -> None:
         getattr(self.counters, what)[kind] += 1
@@ -374,11 +293,7 @@ class WingSimNode(Node):
         time_s, command = cv.control_surfaces_stamped_from_msg(msg)
         if not self._accept_flaps(command):
             return
-        tick = int(round(time_s * self._values["rate_hz"]))
-        self._command_tick = tick
-        published = self._published_wall.pop(tick, None)
-        if published is not None:
-            self._latency_stats.add(time.monotonic() - published)
+        self._lockstep.answered(int(round(time_s * self._values["rate_hz"])), time.monotonic())
 
     def _accept_flaps(self, values) -> bool:
         """Check a flap command; keep it for the next tick (True) or refuse it (False, counted)."""
@@ -498,7 +413,7 @@ class WingSimNode(Node):
         self._ticks += 1
         if not st.valid:
             self._enter_error(st.reason or "model state invalid")
-        if not _state_is_finite(st):          # never publish NaN/inf: the tick is counted, not sent
+        if not state_is_finite(st):          # never publish NaN/inf: the tick is counted, not sent
             self.withheld_ticks += 1
             self._enter_error(st.reason or "non-finite model state")
             return False
@@ -519,24 +434,10 @@ class WingSimNode(Node):
         return self._error is None
 
     def _publish_state(self, st, kick: float, reading) -> None:
-        t = cv.stamp(st.time_s)   # one stamp shared by all state messages of the tick
-        pub = self._pub
-        noise = self._sensors.noise
-        pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
-            t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
-        pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, self._n_bending))
-        pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, self._span_m, st.tip_deflection_m, st.tip_twist_rad))
-        pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, reading.root_bending_moment_nm,
-                                                              st.root_torsion_nm))
-        pub[topics.TIP_IMU.name].publish(cv.tip_imu_msg(
-            t, reading.linear_acceleration_mps2, reading.angular_velocity_rad_s, st.tip_twist_rad,
-            noise.acceleration_mps2 ** 2, noise.angular_rate_rad_s ** 2))
-        if len(self._published_wall) > 1000:
-            self._published_wall.clear()
-        self._published_wall[self._ticks] = time.monotonic()
-        pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
-            t, self._airspeed, self._airspeed_rate, self._flap_command, st.flap_rad, st.flap_rate_rad_s, kick,
-            self._sim.gust_mps))
+        publish_state(self._pub, st, reading, self._sensors.noise, span_m=self._span_m, n_bending=self._n_bending,
+                      airspeed_mps=self._airspeed, airspeed_rate_mps2=self._airspeed_rate,
+                      flap_command_rad=self._flap_command, kick_mps=kick, gust_mps=self._sim.gust_mps)
+        self._lockstep.published(self._ticks, time.monotonic())
 
     def _enter_error(self, reason: str) -> None:
         if self._error is None:
@@ -566,50 +467,23 @@ class WingSimNode(Node):
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
             "flutter_margin": (self._flutter_speed - self._airspeed) / self._flutter_speed,
-            "withheld_ticks": self.withheld_ticks, "node": self._fqn, "instance": self._instance,
-            "started_unix_s": round(self._started_unix_s, 6),
+            "withheld_ticks": self.withheld_ticks, **self._identity.as_values(),
             "lockstep": bool(self._values["lockstep"]), "lockstep_timeouts": self.lockstep_timeouts,
         }
-        c50, c99, cmax = (1e3 * x for x in self._latency_stats.percentiles())
+        c50, c99, cmax = (1e3 * x for x in self._lockstep.latency.percentiles())
         values.update(command_latency_ms_p50=c50, command_latency_ms_p99=c99, command_latency_ms_max=cmax)
         values.update(self.counters.as_values())
         values.update(self.gc_pauses.as_values())
-        values = {k: _finite_or_none(v) for k, v in values.items()}
-        pacing = self._pacing_verdict(achieved, now - wall0)
-        if self._error is not None:
-            level, message = cv.ERROR, f"halted: {self._error} (call ~/reset)"
-        elif pacing is not None:
-            level, message = pacing
-        elif self.counters.rejected:
-            level, message = cv.WARN, f"running; {self.counters.rejected} input(s) refused"
-        elif self._airspeed > self._flutter_speed:
-            level, message = cv.WARN, (f"airspeed {self._airspeed:.2f} m/s above the linear flutter speed "
-                                       f"{self._flutter_speed:.2f} m/s (limit-cycle oscillation)")
-        else:
-            level, message = cv.OK, "paused" if self._paused else "running"
+        values = {k: finite_or_none(v) for k, v in values.items()}
+        pacing = self._pacing.verdict(float(self._values["real_time_factor"]), not self._paused and self._error is None,
+                                      achieved, now - wall0)
+        level, message = status(self._error, pacing, self.counters.rejected, self._airspeed, self._flutter_speed,
+                                self._paused)
         self._step_stats.clear()
         self._lag_stats.clear()
-        self._latency_stats.clear()
+        self._lockstep.latency.clear()
         self.gc_pauses.clear()
         return level, message, values
-
-    def _pacing_verdict(self, achieved: float, window_s: float):
-        """(level, message) when the achieved real-time factor is below PACING_WARN_RATIO (WARN) or
-        PACING_ERROR_RATIO (ERROR) of the requested one, else None. Only while stepping in real time;
-        windows shorter than PACING_MIN_WINDOW_S keep the previous verdict."""
-        wanted = float(self._values["real_time_factor"])
-        if wanted == 0.0 or self._paused or self._error is not None:
-            self._pacing_level = cv.OK
-            return None
-        if window_s >= PACING_MIN_WINDOW_S and math.isfinite(achieved):
-            ratio = achieved / wanted
-            self._pacing_level = (cv.ERROR if ratio < PACING_ERROR_RATIO else
-                                  cv.WARN if ratio < PACING_WARN_RATIO else cv.OK)
-            self._pacing_ratio = ratio
-        if self._pacing_level == cv.OK:
-            return None
-        return self._pacing_level, (f"behind real time: achieved {self._pacing_ratio:.2f} of the requested "
-                                    f"real_time_factor {wanted:g} (still stepping, no tick skipped)")
 
     def _restart_diag_window(self) -> None:
         """Pause, resume, reset and rebuild start a new achieved-rate window (no false pacing alarm)."""
@@ -622,36 +496,9 @@ class WingSimNode(Node):
         if self._rerun is not None:
             self._rerun.log_diagnostics(t, dict(values, level=level))   # 'none' values are skipped
 
-    # ------------------------------------------------------------------ rerun (optional sink)
-    def _open_rerun(self, values: dict):
-        """The rerun stream of the `rerun` parameter (None when off)."""
-        if values["rerun"] == "off":
-            return None
-        from wing_sim.viz import rerun_stream
-
-        sink = rerun_stream.parse_sink(values["rerun"]).numbered(self._rerun_segment)
-        stream = rerun_stream.open_sink(sink, wing=self._sim.model.model, n_bending=values["bending_modes"],
-                                        n_torsion=values["torsion_modes"], exaggeration=values["rerun_exaggeration"])
-        if stream is not None and stream.viewer_url:
-            self.get_logger().info(f"rerun viewer: {stream.viewer_url}")
-        if stream is not None and sink.kind == "save":
-            self.get_logger().info(f"rerun: recording to {sink.path}")
-        return stream
-
-    def _close_rerun(self, wait: bool) -> None:
-        """End the rerun recording; a saved file gets its footer (rerun_stream.finish_rrd), in the
-        background when wait is False (a model rebuild: the loop must not stall)."""
-        stream, self._rerun = self._rerun, None
-        stream.close(wait=wait)
-        self._closed_rerun.append(stream)
-
     def destroy_node(self):
-        if getattr(self, "_rerun", None) is not None:
-            self._close_rerun(wait=True)
-        for stream in getattr(self, "_closed_rerun", ()):
-            report = stream.wait_finished()
-            if report is not None:
-                self.get_logger().info(f"rerun: {stream.sink.path} closed: {report}")
+        if getattr(self, "_rerun_recording", None) is not None:
+            self._rerun_recording.finish()
         return super().destroy_node()
 
     # ------------------------------------------------------------------ the loop
@@ -665,46 +512,32 @@ class WingSimNode(Node):
         `started_unix_s`; ties: the larger instance id) is the duplicate (`duplicate` set); the older
         one logs a warning and goes on."""
         for record in cv.diagnostics_from_msg(msg):
-            other = record.values.get("instance")
-            if record.values.get("node") != self._fqn or other in (None, self._instance):
+            other = self._identity.other(record.values)
+            if other is None:
                 continue
-            try:
-                other_start = float(record.values.get("started_unix_s", "nan"))
-            except ValueError:
-                other_start = float("nan")
-            older = (other_start, other) < (self._started_unix_s, self._instance) if math.isfinite(other_start) else True
-            where = f"ROS domain {os.environ.get('ROS_DOMAIN_ID', '0')}"
+            older = other[1]
             if older and self.duplicate is None:
-                self.duplicate = (f"another node named {self._fqn} (instance {other}) is already running in {where}; "
-                                  "stop it, or start this one under another name (-r __node:=OTHER_NAME)")
+                self.duplicate = self._identity.duplicate_message(*other)
                 self.get_logger().warning(self.duplicate)
             elif not older:
-                self.get_logger().warning(f"a second node named {self._fqn} (instance {other}) appeared in {where}; "
-                                          "it is the younger one and will refuse to run", throttle_duration_sec=10.0)
+                self.get_logger().warning(self._identity.duplicate_message(*other), throttle_duration_sec=10.0)
 
     def _command_arrived(self) -> bool:
         """Lockstep: the stamped command answering the last published tick is here (or no tick ran yet)."""
-        return self._ticks == 0 or self._command_tick >= self._ticks
+        return self._lockstep.arrived(self._ticks)
 
     def _lockstep_deadline(self, now: float) -> float:
-        if self._lockstep_since is None:
-            self._lockstep_since = now
-        return self._lockstep_since + self._values["lockstep_timeout_s"]
+        return self._lockstep.deadline(now, self._values["lockstep_timeout_s"])
 
     def _lockstep_due(self, now: float) -> int:
         """Lockstep: 1 tick when the command answering the last tick arrived or the wait timed out
-        (counted in lockstep_timeouts; the last command is then kept), else 0."""
-        if self._command_arrived():
-            self._lockstep_since = None
-            return 1
-        if now >= self._lockstep_deadline(now):
-            self.lockstep_timeouts += 1
-            self._lockstep_since = None
+        (counted in lockstep_timeouts; the last command is then kept, with a warning), else 0."""
+        n, timed_out = self._lockstep.due(now, self._ticks, self._values["lockstep_timeout_s"])
+        if timed_out:
             self.get_logger().warning(f"lockstep: no command for tick {self._ticks} within "
                                       f"{self._values['lockstep_timeout_s']} s; stepping with the last one "
                                       f"[{self.lockstep_timeouts} timeouts]", throttle_duration_sec=1.0)
-            return 1
-        return 0
+        return n
 
     def run(self, until=None) -> None:
         """Serve callbacks and run due ticks until shutdown, `request_stop()`, or `until(node)` is true
@@ -829,51 +662,6 @@ def run_node(args=None) -> int:
         rclpy.try_shutdown()
 
 
-def _usage() -> str:
-    """`wing_sim_node --help`: the command line and every parameter with its default and description."""
-    from wing_sim.presets import params_file
-
-    lines = ["usage: wing_sim_node [-h] [--version] [--ros-args [--params-file FILE] [-p NAME:=VALUE ...]]", "",
-             "The wing_sim ROS 2 node: the aeroelastic model stepped at rate_hz, in real time or as fast as",
-             "possible (docs/ros_interface.md). Runs until SIGINT/SIGTERM. ROS_DOMAIN_ID chooses the domain.", "",
-             "options:", "  -h, --help     show this message and exit", "  --version      show the version and exit",
-             "  --ros-args     ROS arguments, e.g. --params-file FILE, -p rate_hz:=500, -r __ns:=/wing1", "",
-             f"default parameter file: {params_file()}", "", "parameters (-p NAME:=VALUE):"]
-    for name, (default, text, kind, _) in PARAMETER_TABLE.items():
-        change = {"rebuild": "runtime change rebuilds the model", "startup": "start-up only", "live": "live"}[kind]
-        lines.append(f"  {name:<22} {default!r:<12} {text} ({change})")
-    return "\n".join(lines)
-
-
-def _command_line(argv: list[str]) -> int | None:
-    """Handle what comes before --ros-args: --help, --version (exit 0), anything else (exit 2), and a
-    --params-file that cannot be read (one line, exit 2, before rcl parses it). None: start the node."""
-    from wing_sim import package_version
-
-    ros_start = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    own = argv[1:ros_start]
-    if any(a in ("-h", "--help") for a in own):
-        print(_usage())
-        return 0
-    if "--version" in own:
-        print(f"wing_sim_node {package_version()}")
-        return 0
-    if own:
-        print(f"wing_sim_node: error: unrecognized arguments: {' '.join(own)} (ROS arguments go after --ros-args; "
-              "see --help)", file=sys.stderr)
-        return 2
-    ros = argv[ros_start:]
-    for i, arg in enumerate(ros):
-        if arg == "--params-file":
-            path = ros[i + 1] if i + 1 < len(ros) else None
-            if path is None or not os.path.isfile(path) or not os.access(path, os.R_OK):
-                print(f"wing_sim_node: error: --params-file {path or '(missing file name)'}: "
-                      f"{'no such file' if path and not os.path.exists(path) else 'not a readable file'}",
-                      file=sys.stderr)
-                return 2
-    return None
-
-
 def main(args=None) -> int:
     """Entry point of `wing_sim_node` (ROS arguments: --ros-args --params-file config/wing_sim.yaml).
 
@@ -881,7 +669,7 @@ def main(args=None) -> int:
     os._exit: the interpreter's own teardown of the numerical and DDS libraries takes 0.3-1 s on
     this machine and would break the 1 s stop budget; nothing of ours is left to flush by then."""
     argv = list(sys.argv if args is None else args)
-    code = _command_line(argv)
+    code = command_line(argv)
     if code is not None:
         return code
     code = run_node(argv)
