@@ -31,7 +31,7 @@ class RampRecord:
 def ramp_record(bag) -> RampRecord:
     """The ramp of a bag (the last run if the stamps restart). Raises ValueError naming what is
     missing, or how many samples the stamps lack (the windows need every tick)."""
-    from wing_sim.bags.tools import find_topic, read_messages
+    from wing_sim.bags.reading import find_topic, read_messages
     from wing_sim_msgs_py import conversions as cv
 
     names = {e: find_topic(bag, e) for e in (topics.TIP_STATE, topics.APPLIED_INPUTS)}

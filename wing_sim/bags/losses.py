@@ -135,7 +135,7 @@ def bag_stamp_gaps(bag, topic_names) -> dict[str, StampGaps]:
     nothing decoded); the stamps of the last run only, if they restart (a reset)."""
     from rosbags.rosbag2 import Reader
 
-    from wing_sim.bags.tools import _bag_dir
+    from wing_sim.bags.reading import _bag_dir
 
     stamps: dict[str, list] = {name: [] for name in topic_names}
     with Reader(_bag_dir(bag)) as reader:

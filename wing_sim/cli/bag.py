@@ -72,7 +72,7 @@ def run(args) -> int:
 
 
 def _stamped_per_tick(summary) -> list[str]:
-    from wing_sim.bags.tools import endpoint_for
+    from wing_sim.bags.reading import endpoint_for
     from wing_sim_msgs_py import topics
 
     return [t.name for t in summary.topics if endpoint_for(t.name, t.type) in topics.PER_TICK_TOPICS]
@@ -80,7 +80,7 @@ def _stamped_per_tick(summary) -> list[str]:
 
 def _info(args) -> int:
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
-    from wing_sim.bags.tools import summarize
+    from wing_sim.bags.reading import summarize
 
     summary = summarize(args.path)
     lost = losses_from_custom_data(summary.custom_data)
@@ -114,7 +114,7 @@ def _info(args) -> int:
 
 
 def _csv(args) -> int:
-    from wing_sim.bags.tools import write_csv
+    from wing_sim.bags.tables import write_csv
 
     out = args.output or str(Path(args.path).resolve()) + "_csv"
     files = write_csv(args.path, out, args.topics)
@@ -127,7 +127,7 @@ def _csv(args) -> int:
 
 
 def _rrd(args) -> int:
-    from wing_sim.bags.tools import to_rrd
+    from wing_sim.bags.rrd import to_rrd
 
     if not (math.isfinite(args.exaggeration) and args.exaggeration > 0):
         raise ValueError(f"--exaggeration: must be > 0, got {args.exaggeration!r}")
@@ -141,7 +141,7 @@ def _rrd(args) -> int:
 
 
 def _analyze(args) -> int:
-    from wing_sim.bags.tools import analyze_lco, tip_history
+    from wing_sim.bags.analysis import analyze_lco, tip_history
 
     if not 0 < args.window <= 1:
         raise ValueError(f"--window: a fraction in (0, 1], got {args.window!r}")
@@ -235,7 +235,7 @@ def _flutter(args) -> int:
 
 
 def _recover(args) -> int:
-    from wing_sim.bags.tools import recover_bag
+    from wing_sim.bags.recover import recover_bag
 
     report = recover_bag(args.path, args.output)
     if args.json:
