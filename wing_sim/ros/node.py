@@ -68,8 +68,8 @@ from wing_sim.realtime.timing_log import TimingLog
 from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
 from wing_sim.ros.parameters import declare_parameters, parameter_values
 from wing_sim.ros.state_messages import publish_state
+from wing_sim_msgs_py import cdr, qos, topics
 from wing_sim_msgs_py import conversions as cv
-from wing_sim_msgs_py import qos, topics
 
 __all__ = ["WingSimNode", "run_node", "main"]
 
@@ -257,6 +257,8 @@ class WingSimNode(Node):
         s_m, _, _ = self._sim.shape(2)
         self._span_m = float(s_m[-1])
         self._n_bending = int(self._values["bending_modes"])
+        self._state_bytes = cv.StateBytes(self._n_bending, self._sim.model.structure.basis.n_modes, self._sim.n_flaps,
+                                          self._span_m)
         self._flap_limits = np.asarray(self._sim.flap_limits_rad, dtype=float).ravel()
         self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
         self._sensors = SensorModel(self._sim.model, sensor_noise(self._values))
@@ -420,7 +422,7 @@ class WingSimNode(Node):
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
             self._publish_state(st, kick, reading)
         if self._clock_pub is not None:
-            self._clock_pub.publish(cv.clock_msg(st.time_s))
+            self._clock_pub.publish(self._state_bytes.clock(cdr.stamp_ns(st.time_s)))
         rate = self._values["shape_rate_hz"]
         if rate > 0 and self._ticks % max(1, round(self._values["rate_hz"] / rate)) == 0:
             s_m, v_m, _ = sim.shape(int(self._values["shape_points"]))
@@ -434,9 +436,9 @@ class WingSimNode(Node):
         return self._error is None
 
     def _publish_state(self, st, kick: float, reading) -> None:
-        publish_state(self._pub, st, reading, self._sensors.noise, span_m=self._span_m, n_bending=self._n_bending,
-                      airspeed_mps=self._airspeed, airspeed_rate_mps2=self._airspeed_rate,
-                      flap_command_rad=self._flap_command, kick_mps=kick, gust_mps=self._sim.gust_mps)
+        publish_state(self._pub, self._state_bytes, st, reading, self._sensors.noise, airspeed_mps=self._airspeed,
+                      airspeed_rate_mps2=self._airspeed_rate, flap_command_rad=self._flap_command, kick_mps=kick,
+                      gust_mps=self._sim.gust_mps)
         self._lockstep.published(self._ticks, time.monotonic())
 
     def _enter_error(self, reason: str) -> None:
