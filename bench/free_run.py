@@ -3,8 +3,8 @@ recorder + driver) for two source trees, interleaved over --rounds rounds in one
 machine's load hits both alike: the ratio of their real-time factors is the speed-up of the change
 between them (e.g. --before a checkout of the commit before it, --after this tree).
 
-Per tree and round: simulated s (the bag's last tip_state stamp), wall s of the run (the demo's
-wall_time_s), real-time factor, ticks in the bag and losses (summary.json).
+Per tree and round: simulated s (--duration), wall s of the run (the demo's
+wall_time_s), real-time factor, and what the demo summary says about the bag (ticks, gaps, losses).
 
     ROS_DOMAIN_ID=111 .venv/bin/python bench/free_run.py --before /tmp/before --duration 42 --rounds 2
 Results: bench/results/free_run.json (one entry per --label).
@@ -41,7 +41,7 @@ def _demo(tree: Path, duration_s: float, out: Path) -> dict:
 def _row(summary: dict, duration_s: float) -> dict:
     wall = float(summary["wall_time_s"])
     return {"wall_s": wall, "simulated_s": duration_s, "real_time_factor": duration_s / wall,
-            "summary_bag": summary.get("bag")}
+            "bag": {k: v for k, v in summary.items() if k.startswith("bag") and k != "bag"}}
 
 
 def main() -> int:

@@ -423,35 +423,29 @@ class StateBytes:
         self._one = {e: t.one for e, t in self.templates.items()}
 
     def tip_state(self, stamp_ns: int, tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s) -> bytes:
-        values = layouts.tip_state_values([tip_deflection_m], [tip_twist_rad], [tip_deflection_rate_mps],
-                                          [tip_twist_rate_rad_s])
-        return self._one[topics.TIP_STATE](values[0].tolist(), stamp_ns)
+        return self._one[topics.TIP_STATE](layouts.tip_state_row(
+            tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s), stamp_ns)
 
     def modal_state(self, stamp_ns: int, eta, eta_d) -> bytes:
-        values = layouts.modal_state_values(np.asarray(eta, float)[None], np.asarray(eta_d, float)[None])
-        return self._one[topics.MODAL_STATE](values[0].tolist(), stamp_ns)
+        return self._one[topics.MODAL_STATE](layouts.modal_state_row(eta, eta_d), stamp_ns)
 
     def tip_pose(self, stamp_ns: int, tip_deflection_m, tip_twist_rad) -> bytes:
-        values = layouts.tip_pose_values(self.span_m, [tip_deflection_m], [tip_twist_rad])
-        return self._one[topics.TIP_POSE](values[0].tolist(), stamp_ns)
+        return self._one[topics.TIP_POSE](layouts.tip_pose_row(self.span_m, tip_deflection_m, tip_twist_rad), stamp_ns)
 
     def root_loads(self, stamp_ns: int, root_shear_n, root_bending_moment_nm, root_torsion_nm) -> bytes:
-        values = layouts.root_loads_values([root_shear_n], [root_bending_moment_nm], [root_torsion_nm])
-        return self._one[topics.ROOT_LOADS](values[0].tolist(), stamp_ns)
+        return self._one[topics.ROOT_LOADS](layouts.root_loads_row(
+            root_shear_n, root_bending_moment_nm, root_torsion_nm), stamp_ns)
 
     def tip_imu(self, stamp_ns: int, linear_acceleration_mps2, angular_velocity_rad_s, tip_twist_rad,
                 acceleration_variance: float = 0.0, angular_rate_variance: float = 0.0) -> bytes:
-        values = layouts.tip_imu_values([tip_twist_rad], np.asarray(linear_acceleration_mps2, float)[None],
-                                        np.asarray(angular_velocity_rad_s, float)[None], acceleration_variance,
-                                        angular_rate_variance)
-        return self._one[topics.TIP_IMU](values[0].tolist(), stamp_ns)
+        return self._one[topics.TIP_IMU](layouts.tip_imu_row(
+            tip_twist_rad, linear_acceleration_mps2, angular_velocity_rad_s, acceleration_variance,
+            angular_rate_variance), stamp_ns)
 
     def applied_inputs(self, stamp_ns: int, airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad,
                        flap_rate_rad_s, kick_mps=0.0, gust_mps=0.0) -> bytes:
-        values = layouts.applied_inputs_values(
-            [airspeed_mps], [airspeed_rate_mps2], np.asarray(flap_command_rad, float)[None],
-            np.asarray(flap_rad, float)[None], np.asarray(flap_rate_rad_s, float)[None], [kick_mps], [gust_mps])
-        return self._one[topics.APPLIED_INPUTS](values[0].tolist(), stamp_ns)
+        return self._one[topics.APPLIED_INPUTS](layouts.applied_inputs_row(
+            airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad, flap_rate_rad_s, kick_mps, gust_mps), stamp_ns)
 
     def clock(self, stamp_ns: int) -> bytes:
         return self._one[topics.CLOCK]((), stamp_ns)

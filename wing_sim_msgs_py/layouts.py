@@ -26,7 +26,8 @@ __all__ = ["TYPES", "LINE_STRIP", "ADD", "PROGRESS_WAITING", "time", "floats", "
            "joint_state", "tip_state", "modal_state", "tip_pose", "root_loads", "wing_shape", "applied_inputs",
            "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress", "TEMPLATED",
            "joint_state_values", "tip_state_values", "modal_state_values", "tip_pose_values", "root_loads_values",
-           "applied_inputs_values", "tip_imu_values"]
+           "applied_inputs_values", "tip_imu_values", "tip_state_row", "modal_state_row", "tip_pose_row",
+           "root_loads_row", "applied_inputs_row", "tip_imu_row"]
 
 TYPES = {
     "Time": "builtin_interfaces/msg/Time", "Header": "std_msgs/msg/Header",
@@ -245,7 +246,57 @@ def tip_imu_values(tip_twist_rad, linear_acceleration_mps2, angular_velocity_rad
     0, cos(-phi/2)), its covariance zeros, angular velocity (N, 3) and its diagonal covariance, linear
     acceleration (N, 3) and its diagonal covariance -> (N, 37)."""
     half = (-0.5 * np.asarray(tip_twist_rad, dtype=float)).tolist()
-    diagonal = lambda var: [float(var) if i % 4 == 0 else 0.0 for i in range(9)]   # noqa: E731
     return _columns(0.0, [math.sin(h) for h in half], 0.0, [math.cos(h) for h in half], *([0.0] * 9),
-                    np.asarray(angular_velocity_rad_s, dtype=float), *diagonal(angular_rate_variance),
-                    np.asarray(linear_acceleration_mps2, dtype=float), *diagonal(acceleration_variance))
+                    np.asarray(angular_velocity_rad_s, dtype=float), *_diagonal(angular_rate_variance),
+                    np.asarray(linear_acceleration_mps2, dtype=float), *_diagonal(acceleration_variance))
+
+
+# ---------------------------------------------------------------- one tick (wing_sim_msgs_py.cdr.Template.one)
+# The same values as one row of the block twins, as a list of Python floats: numpy's per-call
+# overhead on one tick's dozens of tiny columns costs more than the message (the node publishes
+# tick by tick). test_cdr.py holds both against the serialisers byte for byte.
+
+def _diagonal(variance: float) -> list[float]:
+    return [float(variance) if i % 4 == 0 else 0.0 for i in range(9)]
+
+
+def tip_state_row(tip_deflection_m, tip_twist_rad, tip_deflection_rate_mps, tip_twist_rate_rad_s) -> list[float]:
+    """One tick of tip_state_values."""
+    return [float(tip_deflection_m), float(tip_twist_rad), float(tip_deflection_rate_mps), float(tip_twist_rate_rad_s),
+            0.0, 0.0]
+
+
+def modal_state_row(eta, eta_d) -> list[float]:
+    """One tick of modal_state_values (eta, eta_d: arrays of the n modes)."""
+    eta, eta_d = np.asarray(eta, dtype=float).tolist(), np.asarray(eta_d, dtype=float).tolist()
+    return eta + eta_d + [0.0] * len(eta)
+
+
+def tip_pose_row(span_m: float, tip_deflection_m, tip_twist_rad) -> list[float]:
+    """One tick of tip_pose_values."""
+    half = -0.5 * float(tip_twist_rad)
+    return [0.0, float(span_m), float(tip_deflection_m), 0.0, math.sin(half), 0.0, math.cos(half)]
+
+
+def root_loads_row(root_shear_n, root_bending_moment_nm, root_torsion_nm) -> list[float]:
+    """One tick of root_loads_values."""
+    return [0.0, 0.0, float(root_shear_n), float(root_bending_moment_nm), -float(root_torsion_nm), 0.0]
+
+
+def applied_inputs_row(airspeed_mps, airspeed_rate_mps2, flap_command_rad, flap_rad, flap_rate_rad_s, kick_mps,
+                       gust_mps) -> list[float]:
+    """One tick of applied_inputs_values (flap arrays of the n flaps)."""
+    cmd = np.asarray(flap_command_rad, dtype=float).tolist()
+    position = [float(airspeed_mps), *cmd, *np.asarray(flap_rad, dtype=float).tolist(), float(kick_mps), float(gust_mps)]
+    velocity = [float(airspeed_rate_mps2), *([0.0] * len(cmd)), *np.asarray(flap_rate_rad_s, dtype=float).tolist(),
+                0.0, 0.0]
+    return position + velocity + [0.0] * len(position)
+
+
+def tip_imu_row(tip_twist_rad, linear_acceleration_mps2, angular_velocity_rad_s, acceleration_variance: float = 0.0,
+                angular_rate_variance: float = 0.0) -> list[float]:
+    """One tick of tip_imu_values (3-vectors)."""
+    half = -0.5 * float(tip_twist_rad)
+    return [0.0, math.sin(half), 0.0, math.cos(half), *([0.0] * 9),
+            *np.asarray(angular_velocity_rad_s, dtype=float).tolist(), *_diagonal(angular_rate_variance),
+            *np.asarray(linear_acceleration_mps2, dtype=float).tolist(), *_diagonal(acceleration_variance)]
