@@ -9,7 +9,14 @@ from scipy.integrate import quad
 from scipy.linalg import solve_continuous_lyapunov
 from scipy.signal import welch
 
-from wing_sim.disturbances.turbulence import TurbulenceGenerator, TurbulenceSpec, _discretise, parse_turbulence, shaping_filter
+from wing_sim.disturbances.turbulence import (
+    TurbulenceGenerator,
+    TurbulenceSpec,
+    _discretise,
+    _stationary_covariance,
+    parse_turbulence,
+    shaping_filter,
+)
 
 U = 25.0
 # A short length scale (T = L / U = 0.4 s) so that 4 h of simulated time hold 36000 correlation times:
@@ -104,6 +111,42 @@ def test_same_seed_same_series_block_or_tick_by_tick():
     assert np.array_equal(a, TurbulenceGenerator(spec, U, 0.001).block(5000))
     other = TurbulenceGenerator(TurbulenceSpec("von_karman", 1.0, 533.4, seed=8), U, 0.001).block(5000)
     assert not np.allclose(a, other)
+
+
+def test_buffered_generator_equals_plain_recursion_across_airspeed_changes():
+    """advance()/block() read a buffer filtered ahead (NOISE_ROWS, AHEAD_TICKS): with airspeed changes
+    mid-buffer and across a refill, the series equals the plain recursion x_{k+1} = Phi(U_k) x_k + Gd(U_k) n_k
+    written here with numpy (the same seeded draws: x_0 from P0, then one noise row per tick)."""
+    spec = TurbulenceSpec("von_karman", 1.5, 200.0, seed=3)
+    dt = 0.002
+    # (airspeeds, how): tick by tick with set_airspeed before each advance, or one block at one airspeed
+    segments = [([20.0] * 8, "tick"), ([20.0] * 292, "block"), ([21.0, 22.0, 23.0, 24.0, 25.0], "tick"),
+                ([25.0] * 700, "block"), ([25.0] * 3, "tick"), ([30.0] * 492, "block"), ([30.0] * 300, "tick"),
+                ([28.0] * 1200, "block")]                 # the refills (1024 rows) fall inside segments
+    g = TurbulenceGenerator(spec, 20.0, dt)
+    got, speeds = [], []
+    for us, how in segments:
+        speeds += us
+        if how == "block":
+            g.set_airspeed(us[0])
+            got.extend(g.block(len(us)))
+        else:
+            for u in us:
+                g.set_airspeed(u)
+                got.append(g.advance())
+    got = np.array(got)
+    rng = np.random.Generator(np.random.PCG64(3))
+    p0 = _stationary_covariance(spec.model)
+    lam, vec = np.linalg.eigh(0.5 * (p0 + p0.T))
+    x = (vec * np.sqrt(np.clip(lam, 0.0, None))) @ rng.standard_normal(p0.shape[0])
+    c = shaping_filter(spec, 20.0)[2][0]
+    expected = []
+    for U in speeds:
+        phi, gd = _discretise(spec, U, dt)
+        x = phi @ x + gd @ rng.standard_normal(x.size)
+        expected.append(c @ x)
+    np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12)
+    assert g.ticks == len(speeds) == 3000 and np.allclose(g.x, x, rtol=1e-10, atol=1e-12)
 
 
 def test_airspeed_change_keeps_the_state_and_rescales_time():

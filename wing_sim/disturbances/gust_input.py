@@ -51,22 +51,30 @@ class GustInput:
     def _turbulence(self, airspeed_mps: float) -> TurbulenceGenerator | None:
         if self.turbulence is None or not airspeed_mps > 0:
             return None
-        if self._generator is None:
-            self._generator = TurbulenceGenerator(self.turbulence, airspeed_mps, self.dt_s)
-        self._generator.set_airspeed(airspeed_mps)
-        return self._generator
+        generator = self._generator
+        if generator is None:
+            generator = self._generator = TurbulenceGenerator(self.turbulence, airspeed_mps, self.dt_s)
+        elif generator.airspeed_mps != airspeed_mps:
+            generator.set_airspeed(airspeed_mps)
+        return generator
+
+    @property
+    def turbulence_mps(self) -> float:
+        """The turbulence part of w_g (the shaping filter's output, m/s) at the current tick; 0 without."""
+        return 0.0 if self._generator is None else self._generator.value
 
     def pair(self, airspeed_mps: float, external_mps: float = 0.0) -> tuple[float, float]:
         """(w_g at the current tick, at the next one) in m/s for a tick at airspeed U; advances one tick."""
-        t0 = self.ticks * self.dt_s
         w0 = w1 = float(external_mps)
         if self.gusts:
+            t0 = self.ticks * self.dt_s
             d0, d1 = self._discrete(np.array([t0, t0 + self.dt_s]), airspeed_mps)
             w0, w1 = w0 + float(d0), w1 + float(d1)
-        generator = self._turbulence(airspeed_mps)
-        if generator is not None:
-            w0 += generator.value
-            w1 += generator.advance()
+        if self.turbulence is not None:
+            generator = self._turbulence(airspeed_mps)
+            if generator is not None:
+                w0 += generator.value
+                w1 += generator.advance()
         self.ticks += 1
         return w0, w1
 

@@ -167,9 +167,10 @@ def _discretise(spec: TurbulenceSpec, airspeed_mps: float, dt_s: float):
 
 
 @njit(cache=True)
-def _filter_block(phi, gd, c, x, noise, out):
-    """x <- phi x + gd n_k for each row n_k of noise, out[k] = c x (in place; one loop for every caller)."""
-    m = x.shape[0]
+def _filter_rows(phi, gd, c, x0, noise, out, states):
+    """From state x0: x <- phi x + gd n_k for each row n_k of noise; out[k] = c x, states[k] = x."""
+    m = x0.shape[0]
+    x = x0.copy()
     tmp = np.empty(m)
     for k in range(noise.shape[0]):
         for i in range(m):
@@ -180,8 +181,13 @@ def _filter_block(phi, gd, c, x, noise, out):
         w = 0.0
         for i in range(m):
             x[i] = tmp[i]
+            states[k, i] = tmp[i]
             w += c[i] * tmp[i]
         out[k] = w
+
+
+NOISE_ROWS = 1024  # noise rows drawn per call of the random generator
+AHEAD_TICKS = 128  # most ticks filtered ahead per compiled call (fewer just after an airspeed change)
 
 
 class TurbulenceGenerator:
@@ -189,7 +195,12 @@ class TurbulenceGenerator:
 
     `value` is w_g at the current tick; `advance()` moves one tick on and returns the new value;
     `block(n)` returns the next n values (ticks k+1..k+n), the same numbers as n advance() calls.
-    `set_airspeed(U)` re-discretises for a new airspeed keeping the state.
+    `set_airspeed(U)` re-discretises for a new airspeed keeping the state; `x` is the filter state.
+
+    Per tick, `advance` only reads a buffer: the noise is drawn NOISE_ROWS rows at a time and filtered
+    up to AHEAD_TICKS ticks ahead in one compiled call (a call per tick costs more than the filter
+    itself). Values filtered ahead are recomputed from the current state after an airspeed change, so
+    the series depends only on the seed, dt_s and the airspeed at each tick, not on the buffering.
     """
 
     def __init__(self, spec: TurbulenceSpec, airspeed_mps: float, dt_s: float):
@@ -199,11 +210,24 @@ class TurbulenceGenerator:
         self._rng = np.random.Generator(np.random.PCG64(int(spec.seed)))
         p0 = _stationary_covariance(spec.model)
         lam, vec = np.linalg.eigh(0.5 * (p0 + p0.T))
-        self.x = (vec * np.sqrt(np.clip(lam, 0.0, None))) @ self._rng.standard_normal(p0.shape[0])
+        m = p0.shape[0]
+        self._noise = np.empty((NOISE_ROWS, m))
+        self._out = np.empty(NOISE_ROWS)
+        self._states = np.empty((NOISE_ROWS, m))  # the state after each noise row
+        self._states[-1] = (vec * np.sqrt(np.clip(lam, 0.0, None))) @ self._rng.standard_normal(m)  # x_0
+        self._start = self._states[-1].copy()     # the state before noise row 0
+        self._row = NOISE_ROWS   # the next noise row to use (NOISE_ROWS: draw new rows first)
+        self._ready = NOISE_ROWS  # rows filtered at the current airspeed: [row, ready)
+        self._ahead = 1           # ticks to filter in the next compiled call
         self.ticks = 0
-        self._one = (np.empty((1, p0.shape[0])), np.empty(1))  # advance()'s noise row and output
         self.airspeed_mps = math.nan
         self.set_airspeed(airspeed_mps)
+        self._value = float(self._c @ self._start)
+
+    @property
+    def x(self) -> np.ndarray:
+        """The filter state at the current tick (a view: copy it to keep it)."""
+        return self._states[self._row - 1] if self._row > 0 else self._start
 
     def set_airspeed(self, airspeed_mps: float) -> None:
         """Filter at airspeed U (m/s), state kept (it is U-independent); a no-op when U is unchanged."""
@@ -213,26 +237,51 @@ class TurbulenceGenerator:
         self._phi, self._gd = _discretise(self.spec, U, self.dt_s)
         self._c = np.ascontiguousarray(shaping_filter(self.spec, U)[2][0])
         self.airspeed_mps = U
+        if self._ready > self._row:   # values filtered ahead at the old airspeed: again from the current state
+            self._ready, self._ahead = self._row, 1
 
     @property
     def value(self) -> float:
         """w_g (m/s) at the current tick."""
-        return float(self._c @ self.x)
+        return self._value
+
+    def _fill(self, rows: int) -> None:
+        """Filter the next `rows` noise rows after the ready ones (drawing new noise when used up)."""
+        if self._row == NOISE_ROWS:
+            self._start = self.x.copy()
+            self._rng.standard_normal(out=self._noise)
+            self._row = self._ready = 0
+        lo = self._ready
+        hi = min(NOISE_ROWS, lo + rows)
+        x0 = self._states[lo - 1] if lo > 0 else self._start
+        _filter_rows(self._phi, self._gd, self._c, x0, self._noise[lo:hi], self._out[lo:hi], self._states[lo:hi])
+        self._ready = hi
 
     def advance(self) -> float:
-        """One tick on; returns w_g (m/s) there (the arithmetic of `block`, with preallocated buffers)."""
-        noise, out = self._one
-        self._rng.standard_normal(out=noise)
-        _filter_block(self._phi, self._gd, self._c, self.x, noise, out)
+        """One tick on; returns w_g (m/s) there."""
+        if self._row == self._ready:
+            self._fill(self._ahead)
+            self._ahead = min(2 * self._ahead, AHEAD_TICKS)
+        value = self._value = float(self._out[self._row])
+        self._row += 1
         self.ticks += 1
-        return float(out[0])
+        return value
 
     def block(self, n_ticks: int) -> np.ndarray:
         """w_g (m/s) at the next n_ticks ticks (advances the generator by n_ticks)."""
-        noise = self._rng.standard_normal((int(n_ticks), self.x.size))
-        out = np.empty(int(n_ticks))
-        _filter_block(self._phi, self._gd, self._c, self.x, noise, out)
-        self.ticks += out.size
+        n = int(n_ticks)
+        out = np.empty(n)
+        done = 0
+        while done < n:
+            if self._row == self._ready:
+                self._fill(n - done)
+            take = min(n - done, self._ready - self._row)
+            out[done:done + take] = self._out[self._row:self._row + take]
+            self._row += take
+            done += take
+        self.ticks += n
+        if n:
+            self._value = float(out[-1])
         return out
 
 

@@ -238,10 +238,13 @@ class Simulator:
 
     def _gust_ends(self, gust_mps) -> tuple[float, float]:
         """(w_g at the tick's start, at its end), m/s, from one value held over the tick or a (start, end) pair."""
-        if isinstance(gust_mps, (float, int)) and not isinstance(gust_mps, bool):
+        kind = type(gust_mps)
+        if kind is float or kind is int:
             w0 = w1 = float(gust_mps)
-        elif type(gust_mps) is tuple and len(gust_mps) == 2 and all(type(v) is float for v in gust_mps):
-            w0, w1 = gust_mps
+        elif kind is tuple and len(gust_mps) == 2 and type(gust_mps[0]) is float and type(gust_mps[1]) is float:
+            w0, w1 = gust_mps   # the node's (start, end) pair every tick: no conversion
+        elif isinstance(gust_mps, (float, int)) and not isinstance(gust_mps, bool):
+            w0 = w1 = float(gust_mps)
         else:
             try:
                 w = np.asarray(gust_mps, dtype=float).reshape(-1)
@@ -296,6 +299,9 @@ class Simulator:
         column = inputs[:, self._gust_index]
         if w0 == w1:
             column[:] = w0
+        elif k == 1:  # start, middle, end of the tick: three element writes cost less than two array calls
+            dw = w1 - w0  # the arithmetic of the branch below and of record_gust: w0 + dw * fraction
+            column[0], column[1], column[2] = w0 + dw * 0.0, w0 + dw * 0.5, w0 + dw * 1.0
         else:  # linear within the tick, at the sub-step points
             np.multiply(self._fractions_of(k), w1 - w0, out=column)
             column += w0
