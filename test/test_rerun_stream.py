@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from wing_sim.viz import paths
 from wing_sim.viz import rerun_stream as rs
 
 os.environ.setdefault("CI", "1")
@@ -287,6 +288,78 @@ def test_sim_state_snapshot_and_flutter_sweep(tmp_path):
     assert np.array_equal(_scalars(sweep, rs.FLUTTER_FREQUENCY, timeline="airspeed")[1], freq)
     with pytest.raises(ValueError, match="disagree"):
         rs.save_flutter_sweep(f"save:{tmp_path / 'bad.rrd'}", speeds, damping, freq, ["one"])
+
+
+def _blueprint_views(path: Path) -> dict:
+    """{view name: (origin, contents)} of the default blueprint stored in an .rrd (rerun's reader)."""
+    import rerun.chunk as rc
+
+    reader = rc.RrdReader(str(path))
+    fields: dict[str, dict] = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        batch = chunk.to_record_batch()
+        for name in ("ViewBlueprint:display_name", "ViewBlueprint:space_origin", "ViewContents:query"):
+            if name in batch.schema.names:
+                view = chunk.entity_path.removesuffix("/ViewContents")
+                fields.setdefault(view, {})[name] = batch.column(name).to_pylist()[-1]
+    return {f["ViewBlueprint:display_name"][0]: (f["ViewBlueprint:space_origin"][0], f.get("ViewContents:query"))
+            for f in fields.values() if "ViewBlueprint:display_name" in f}
+
+
+def test_gust_series_and_the_gust_views_of_the_layout(tmp_path):
+    """w_g, its turbulence part and the Kuessner states go to /gust/... (series kussner_1..J) and read
+    back equal; the default layout has a view of each (the velocity and turbulence part in one)."""
+    path = tmp_path / "gust.rrd"
+    n = 500
+    t = np.arange(n) * 1e-3
+    w, turb = np.sin(3 * t), 0.1 * np.cos(5 * t)
+    z = np.column_stack([0.5 * w, 0.25 * w])
+    with rs.WingStream(f"save:{path}", rs.WingGeometry.cantilever(16.0, 0.5, 0.0, 2, 2)) as stream:
+        for i in range(n):
+            stream.log_state(t[i], 0.0, 0.0, np.zeros(4), gust_mps=w[i], turbulence_mps=turb[i], kussner_mps=z[i])
+    assert _verify(path).returncode == 0
+    assert np.array_equal(_scalars(path, rs.GUST_VELOCITY)[1][:, 0], w)
+    assert np.array_equal(_scalars(path, rs.GUST_TURBULENCE)[1][:, 0], turb)
+    assert np.array_equal(_scalars(path, rs.GUST_KUSSNER)[1], z)
+    views = _blueprint_views(path)
+    assert views["Gust velocity w_g and its turbulence part (m/s)"] == (paths.GUST, [rs.GUST_VELOCITY, rs.GUST_TURBULENCE])
+    assert views["Kuessner gust states z_j (m/s)"][0] == rs.GUST_KUSSNER
+
+
+def test_simulate_rerun_logs_the_gust_the_run_applied(tmp_path):
+    """`wing-sim simulate --rerun save:...` with a 1-cos gust and turbulence: the saved w_g is the 1-cos
+    gust plus the turbulence part, which equals the seeded generator's series; each Kuessner state on
+    the series follows dz/dt = (U beta_j / b)(w_g - z) between the ticks, solved here exactly for the
+    within-tick linear w_g (an independent path: the compiled RK4 made them)."""
+    from wing_sim.aero.gust import KUSSNER_TWO_TERM
+    from wing_sim.cli.main import main
+    from wing_sim.disturbances.discrete import OneMinusCosineGust
+    from wing_sim.disturbances.turbulence import TurbulenceGenerator, TurbulenceSpec
+    from wing_sim.wing import load_wing
+
+    path = tmp_path / "run.rrd"
+    U, dt = 25.0, 1e-3
+    assert main(["simulate", "--speed", "25", "--modes", "2", "2", "--duration", "2", "--kick", "0", "--sample-dt",
+                 "0.001", "--gust", "1cos:amplitude=1,gradient=5,start=0.5", "--turbulence",
+                 "dryden:sigma=0.5,length=533.4,seed=4", "--rerun", f"save:{path}", "--json"]) == 0
+    assert _verify(path).returncode == 0
+    t, w = _scalars(path, rs.GUST_VELOCITY)
+    turb = _scalars(path, rs.GUST_TURBULENCE)[1][:, 0]
+    z = _scalars(path, rs.GUST_KUSSNER)[1]
+    generator = TurbulenceGenerator(TurbulenceSpec("dryden", 0.5, 533.4, 4), U, dt)
+    assert t.size == 2001 and z.shape == (2001, 2)
+    assert np.array_equal(turb, np.concatenate([[generator.value], generator.block(2000)]))
+    one_cos = OneMinusCosineGust(1.0, 5.0, 0.5).velocity(np.arange(2001) * dt, U)
+    assert np.allclose(w[:, 0], one_cos + turb, rtol=0, atol=1e-14) and one_cos.max() == pytest.approx(1.0)
+    b = load_wing("hale").semi_chord_m
+    w0, w1 = w[:-1, 0], w[1:, 0]
+    for j, (_, beta) in enumerate(KUSSNER_TWO_TERM):
+        a = U * beta / b
+        e = math.exp(-a * dt)
+        exact = e * z[:-1, j] + w0 * (1 - e) + (w1 - w0) / dt * (dt - (1 - e) / a)
+        # RK4's local error (a dt)^5 / 5! = 2.6e-9 at a dt = 0.05; a held (not interpolated) w_g would be off by ~1e-5
+        assert np.abs(z[1:, j] - exact).max() < 5e-9 * np.abs(w).max()
+    assert z[0].tolist() == [0.0, 0.0] and np.abs(z).max() > 0.5
 
 
 def _free_port() -> int:

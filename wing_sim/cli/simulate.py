@@ -79,6 +79,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--rtol", type=float, default=1e-10, help="reference integrator relative tolerance")
     parser.add_argument("--output", metavar="FILE.csv|FILE.npz", help="write the time history")
     parser.add_argument("--plot", metavar="FILE.png", help="plot tip deflection, twist, modal amplitudes, spectrum")
+    parser.add_argument("--rerun", metavar="SINK", help="log the run to rerun on sim_time (save:FILE.rrd | connect[:URL] "
+                        "| spawn | serve): the 3D wing, tip, modes, inputs, root moment, gust velocity, its turbulence "
+                        "part and the Kuessner gust states")
     parser.add_argument("--bag", metavar="DIR", help="write the rosbag2 (MCAP) bag the node and recorder would "
                         "(every tick, the node's topics; wing_sim.bags.writer); the run then steps like the node")
     parser.add_argument("--kick-times", metavar="T0,T1,..|START:STOP:STEP", default=None,
@@ -322,6 +325,10 @@ def run(args) -> int:
     if args.output and not str(args.output).endswith((".csv", ".npz")):
         raise ValueError(f"--output: expected a .csv or .npz file name, got {args.output!r}")
     check_writable(args.output, "--output")
+    if args.rerun:
+        if args.bag or args.controller:
+            raise ValueError("--rerun: not with --bag or --controller (`wing-sim bag rrd` converts a bag)")
+        _check_rerun(args.rerun)
     speed = parse_schedule(args.speed, "--speed")
     flap = parse_schedule(args.flap, "--flap")
     if _extremes(speed)[0] < 0:
@@ -357,6 +364,8 @@ def run(args) -> int:
                            on_progress=None if bar.disable else advance)
     if args.output:
         history.save(args.output)
+    if args.rerun:
+        _log_rerun(args.rerun, model, history)
     summary = lco_summary(history.time_s, history.tip_deflection_m, history.tip_twist_rad, history.valid, args.window,
                           history.root_bending_moment_nm)
     info = history.info
@@ -395,6 +404,29 @@ def run(args) -> int:
     else:
         print("  not settled (still growing, or stopped): no LCO measured")
     return 0
+
+
+def _check_rerun(spec: str) -> None:
+    """--rerun refused before the run: an unknown sink or an unwritable save path."""
+    from wing_sim.viz.sink import check_save_path, parse_sink
+
+    try:
+        sink = parse_sink(spec)
+        if sink.kind == "save":
+            check_save_path(sink.path)
+    except (ValueError, OSError) as exc:
+        raise ValueError(f"--rerun: {str(exc).removeprefix('rerun: ')}") from None
+
+
+def _log_rerun(spec: str, model, history) -> None:
+    """The offline run on a rerun sink with the node's layout (`WingStream.log_history`)."""
+    from wing_sim.viz.rerun_stream import open_sink
+
+    basis = model.structure.basis
+    stream = open_sink(spec, wing=model.model, n_bending=basis.n_bending, n_torsion=basis.n_torsion)
+    if stream is not None:
+        with stream:
+            stream.log_history(history, model.gust_states)
 
 
 def _print_bag_run(args, model, view, info) -> int:

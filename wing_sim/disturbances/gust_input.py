@@ -33,6 +33,7 @@ class GustInput:
         """Back to tick 0: the turbulence restarts from its seed, the gusts stay."""
         self.ticks = 0
         self._generator: TurbulenceGenerator | None = None
+        self.turbulence_mps = 0.0  # the turbulence part of w_g at the current tick (the filter's output), m/s
 
     @property
     def active(self) -> bool:
@@ -58,11 +59,6 @@ class GustInput:
             generator.set_airspeed(airspeed_mps)
         return generator
 
-    @property
-    def turbulence_mps(self) -> float:
-        """The turbulence part of w_g (the shaping filter's output, m/s) at the current tick; 0 without."""
-        return 0.0 if self._generator is None else self._generator.value
-
     def pair(self, airspeed_mps: float, external_mps: float = 0.0) -> tuple[float, float]:
         """(w_g at the current tick, at the next one) in m/s for a tick at airspeed U; advances one tick."""
         w0 = w1 = float(external_mps)
@@ -74,18 +70,25 @@ class GustInput:
             generator = self._turbulence(airspeed_mps)
             if generator is not None:
                 w0 += generator.value
-                w1 += generator.advance()
+                turbulence = self.turbulence_mps = generator.advance()
+                w1 += turbulence
+            else:
+                self.turbulence_mps = 0.0
         self.ticks += 1
         return w0, w1
 
     def series(self, n_ticks: int, airspeed_mps: float) -> np.ndarray:
         """w_g (m/s) at the current tick and the n_ticks after it (n_ticks + 1 values) at a constant
-        airspeed; advances n_ticks. The same numbers as n_ticks `pair` calls."""
+        airspeed; advances n_ticks. The same numbers as n_ticks `pair` calls. Its turbulence part is
+        kept in `turbulence_series` (n_ticks + 1 values, m/s)."""
         t = (self.ticks + np.arange(n_ticks + 1)) * self.dt_s
         w = self._discrete(t, airspeed_mps)
         generator = self._turbulence(airspeed_mps)
+        self.turbulence_series = np.zeros(n_ticks + 1)  # its turbulence part, m/s
         if generator is not None:
-            w[0] += generator.value
-            w[1:] += generator.block(n_ticks)
+            self.turbulence_series[0] = generator.value
+            self.turbulence_series[1:] = generator.block(n_ticks)
+            w += self.turbulence_series
+        self.turbulence_mps = float(self.turbulence_series[-1])
         self.ticks += n_ticks
         return w

@@ -98,6 +98,11 @@ class AeroelasticModel:
         return 3 * self.n_flaps
 
     @property
+    def gust_states(self) -> np.ndarray:
+        """Indices into the aerodynamic states x_a of the Kuessner gust states z_j (m/s; `aero.gust`)."""
+        return np.array([k for k, label in enumerate(self.aero.state_labels) if label.startswith("kussner_")], dtype=int)
+
+    @property
     def mode_names(self) -> tuple[str, ...]:
         basis = self.structure.basis
         return tuple(f"bending_{k + 1}" for k in range(basis.n_bending)) + tuple(

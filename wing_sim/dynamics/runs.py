@@ -49,6 +49,7 @@ class TimeHistory:
     info: dict = field(default_factory=dict)
     gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
     root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
+    turbulence_mps: np.ndarray | None = None  # the turbulence part of gust_mps (the shaping filter's output), m/s
 
     def columns(self) -> dict[str, np.ndarray]:
         """Named 1-D columns: time, airspeed, tip outputs, gust velocity and root bending moment (when
@@ -177,8 +178,8 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
     stretches between kicks in compiled calls (`Simulator.record_gust`, the same arithmetic as
     tick-by-tick `step`s, validity checked on the samples); otherwise tick by tick."""
     dt = sim.dt_s
-    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], []
-    times, states, speeds, flap_log, w_log = logs
+    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], [], []
+    times, states, speeds, flap_log, w_log, turb_log = logs
     pending = list(kick_ticks)
     batched = getattr(speed, "constant", False) and getattr(flaps, "constant", False)
     k = 0
@@ -187,7 +188,7 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
             sim.kick(pending.pop(0)[1])
         U = float(speed((k + 0.5) * dt))
         if not w_log:
-            w_log.append(float(gust.series(0, U)[0]))
+            w_log.append(float(gust.series(0, U)[0])), turb_log.append(gust.turbulence_mps)
         if batched and k % every == 0 and sim.actuator.settled_on(np.asarray(flaps(0.0), float)):
             stop = min(n_ticks, pending[0][0] if pending else n_ticks, k + chunk_ticks)
             n = (stop - k) // every * every
@@ -197,6 +198,7 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
                 for j, row in enumerate(block):
                     times.append((k + (j + 1) * every) * dt), states.append(row), speeds.append(U)
                     flap_log.append(sim.actuator.beta.copy()), w_log.append(float(w[(j + 1) * every]))
+                    turb_log.append(float(gust.turbulence_series[(j + 1) * every]))
                 k += n
                 continue
         if not sim.step(U, flaps((k + 0.5) * dt), gust.pair(U)):
@@ -204,8 +206,11 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
         k += 1
         if k % every == 0:
             times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(U)
-            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps)
-    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
+            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps), turb_log.append(gust.turbulence_mps)
+    history = _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
+    if gust.turbulence is not None:
+        history.turbulence_mps = np.array(turb_log[:len(times)])
+    return history
 
 
 PROGRESS_INTERVAL_S = 1.0   # simulated time between on_progress calls of `simulate`

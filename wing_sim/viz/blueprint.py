@@ -1,8 +1,9 @@
 """Default rerun layouts (blueprints) for wing_sim recordings; entity paths come from wing_sim.viz.paths.
 
 - `wing_blueprint()`: a live or recorded run on the `sim_time` timeline: the deformed wing in 3D on
-  the left; tip deflection and twist, modal amplitudes, inputs, root loads and diagnostics as time
-  series on the right (the plots follow the time cursor over the last `window_s` seconds).
+  the left; tip deflection and twist, modal amplitudes, inputs, root loads, the gust (velocity, its
+  turbulence part, the Kuessner states) and diagnostics as time series on the right (the plots
+  follow the time cursor over the last `window_s` seconds).
 - `flutter_blueprint()`: a flutter sweep on the `airspeed` timeline: damping ratio (V-g) above
   frequency (V-omega).
 
@@ -64,10 +65,15 @@ def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi
         _series("Root bending moment (N m)", paths.ROOT_BENDING, window),
         _series("Root torsion moment (N m)", paths.ROOT_TORSION, window),
         name="Root loads")
+    gust = rrb.Vertical(
+        rrb.TimeSeriesView(name="Gust velocity w_g and its turbulence part (m/s)", origin=paths.GUST,
+                           contents=[paths.GUST_VELOCITY, paths.GUST_TURBULENCE], time_ranges=window),
+        _series("Kuessner gust states z_j (m/s)", paths.GUST_KUSSNER, window),
+        name="Gust")
     diagnostics = _series("Diagnostics", paths.DIAGNOSTICS, window)
     right = rrb.Vertical(
         tip,
-        rrb.Tabs(modes, inputs, loads, diagnostics, active_tab=0),
+        rrb.Tabs(modes, inputs, loads, gust, diagnostics, active_tab=0),
         row_shares=[1, 1])
     return rrb.Blueprint(
         rrb.Horizontal(wing, right, column_shares=[3, 2]),

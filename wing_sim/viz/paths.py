@@ -7,6 +7,7 @@ __all__ = [
     "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
     "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
     "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
+    "GUST", "GUST_VELOCITY", "GUST_TURBULENCE", "GUST_KUSSNER",
 ]
 
 SIM_TIME = "sim_time"
@@ -25,6 +26,10 @@ FLAPS = "/inputs/flap_rad"
 ROOT_SHEAR = "/loads/root_shear_n"
 ROOT_BENDING = "/loads/root_bending_moment_nm"
 ROOT_TORSION = "/loads/root_torsion_nm"
+GUST = "/gust"
+GUST_VELOCITY = "/gust/velocity_mps"        # the applied vertical gust velocity w_g (all parts)
+GUST_TURBULENCE = "/gust/turbulence_mps"    # its turbulence part: the shaping filter's output
+GUST_KUSSNER = "/gust/kussner_mps"          # the Kuessner gust states z_j (series kussner_1..J)
 DIAGNOSTICS = "/diagnostics"
 FLUTTER_DAMPING = "/flutter/damping_ratio"
 FLUTTER_FREQUENCY = "/flutter/frequency_rad_s"

@@ -11,7 +11,9 @@ commands. What goes where (entity paths, the constants below):
 - `/tip/deflection_m`, `/tip/twist_rad`, `/modes/bending_m` (series bending_1..P),
   `/modes/torsion_rad` (torsion_1..Q), `/inputs/airspeed_mps`, `/inputs/flap_rad` (flap_1..F),
   `/loads/root_shear_n`, `/loads/root_bending_moment_nm`, `/loads/root_torsion_nm`,
-  `/diagnostics/<key>`: Scalars on the `sim_time` timeline (duration, seconds of simulated time).
+  `/gust/velocity_mps` (the applied vertical gust velocity w_g), `/gust/turbulence_mps` (its
+  turbulence part, the shaping filter's output), `/gust/kussner_mps` (the Kuessner gust states
+  z_j, m/s, series kussner_1..J), `/diagnostics/<key>`: Scalars on the `sim_time` timeline (duration, seconds of simulated time).
   They are buffered and sent with `send_columns` every `scalar_flush_s` of simulated time, one
   entity per call so that no single tick pays for the whole batch.
 - `/flutter/damping_ratio`, `/flutter/frequency_rad_s` (one series per branch): flutter sweeps on
@@ -41,6 +43,9 @@ from wing_sim.viz.paths import (  # the entity paths, also importable from here 
     FLAPS,
     FLUTTER_DAMPING,
     FLUTTER_FREQUENCY,
+    GUST_KUSSNER,
+    GUST_TURBULENCE,
+    GUST_VELOCITY,
     MODES_BENDING,
     MODES_ETA,
     MODES_TORSION,
@@ -270,9 +275,11 @@ class WingStream:
     # -- per tick
     def log_state(self, t_s: float, tip_deflection_m: float, tip_twist_rad: float, eta=None, *,
                   airspeed_mps: float | None = None, flap_rad=None, root_shear_n: float | None = None,
-                  root_bending_moment_nm: float | None = None, root_torsion_nm: float | None = None) -> None:
+                  root_bending_moment_nm: float | None = None, root_torsion_nm: float | None = None,
+                  gust_mps: float | None = None, turbulence_mps: float | None = None, kussner_mps=None) -> None:
         """One tick at simulated time t_s (s): tip deflection (m) and twist (rad); modal amplitudes
-        eta = [q (m), p (rad)]; inputs (m/s, rad); root loads (N, N m). Draws the 3D wing when
+        eta = [q (m), p (rad)]; inputs (m/s, rad); root loads (N, N m); the vertical gust velocity w_g,
+        its turbulence part and the Kuessner gust states z_j (m/s). Draws the 3D wing when
         wing_rate_hz allows it and a geometry is set. Cheap: values are buffered (few microseconds)."""
         if self._rec is None:
             return
@@ -306,15 +313,39 @@ class WingStream:
             self._add(ROOT_BENDING, t, root_bending_moment_nm)
         if root_torsion_nm is not None:
             self._add(ROOT_TORSION, t, root_torsion_nm)
+        if gust_mps is not None:
+            self._add(GUST_VELOCITY, t, gust_mps)
+        if turbulence_mps is not None:
+            self._add(GUST_TURBULENCE, t, turbulence_mps)
+        if kussner_mps is not None:
+            z = np.asarray(kussner_mps, dtype=float).ravel()
+            if z.size:
+                self._add(GUST_KUSSNER, t, z.copy(), names=("kussner", z.size))
         self._tick(t)
 
-    def log_sim_state(self, state) -> None:
+    def log_sim_state(self, state, gust_mps: float | None = None, turbulence_mps: float | None = None,
+                      kussner_index=None) -> None:
         """log_state from a snapshot with the fields of wing_sim.dynamics.simulator.SimState (time_s,
         tip_deflection_m, tip_twist_rad, eta, airspeed_mps, flap_rad, root_shear_n,
-        root_bending_moment_nm, root_torsion_nm)."""
+        root_bending_moment_nm, root_torsion_nm, x_a), with the gust velocity and its turbulence part
+        (m/s) and the Kuessner states x_a[kussner_index] (`AeroelasticModel.gust_states`) when given."""
         self.log_state(state.time_s, state.tip_deflection_m, state.tip_twist_rad, state.eta,
                        airspeed_mps=state.airspeed_mps, flap_rad=state.flap_rad, root_shear_n=state.root_shear_n,
-                       root_bending_moment_nm=state.root_bending_moment_nm, root_torsion_nm=state.root_torsion_nm)
+                       root_bending_moment_nm=state.root_bending_moment_nm, root_torsion_nm=state.root_torsion_nm,
+                       gust_mps=gust_mps, turbulence_mps=turbulence_mps,
+                       kussner_mps=None if kussner_index is None else state.x_a[kussner_index])
+
+    def log_history(self, history, kussner_index=None) -> None:
+        """Every sample of an offline run (`wing_sim.dynamics.runs.TimeHistory`): tip, modal amplitudes,
+        airspeed, flaps, root bending moment and, when recorded, the gust velocity, its turbulence part
+        and the Kuessner states x_a[kussner_index] (`AeroelasticModel.gust_states`)."""
+        h = history
+        optional = {name: getattr(h, name) for name in ("root_bending_moment_nm", "gust_mps", "turbulence_mps")}
+        kussner = None if kussner_index is None or h.gust_mps is None else h.x_a[:, kussner_index]
+        for i, t in enumerate(h.time_s):
+            self.log_state(t, h.tip_deflection_m[i], h.tip_twist_rad[i], h.eta[i], airspeed_mps=h.airspeed_mps[i],
+                           flap_rad=h.flap_rad[i], kussner_mps=None if kussner is None else kussner[i],
+                           **{k: None if v is None else float(v[i]) for k, v in optional.items()})
 
     def log_shape(self, t_s: float, span_m, v_m, phi_rad=None) -> None:
         """Draw the deformed wing from sampled deflection v(s) (m) and twist phi(s) (rad; zero if
