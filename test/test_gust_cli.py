@@ -36,6 +36,29 @@ def test_simulate_gust_json_has_the_peaks_of_the_library_run(capsys, tmp_path):
     assert np.allclose(data["root_bending_moment_nm"], h.root_bending_moment_nm)
 
 
+def test_bag_analyze_reports_the_gust_response_of_a_simulate_bag_run(capsys, tmp_path):
+    """`bag analyze --json` on a bag written by `simulate --bag` with a 1-cos gust and turbulence: its
+    gust_response peaks and RMS of tip deflection, twist, root bending moment (from ~/root_loads) and
+    w_g (from ~/applied_inputs) are those of the offline run of the same case over the same ticks."""
+    case = ["simulate", "--speed", "25", "--modes", "3", "3", "--duration", "3", "--kick", "0",
+            "--gust", "1cos:amplitude=1,gradient=10,start=0.5", "--turbulence", "dryden:sigma=0.2,length=533.4,seed=5"]
+    assert main(case + ["--bag", str(tmp_path / "bag")]) == 0
+    capsys.readouterr()
+    got = run_json(capsys, "bag", "analyze", str(tmp_path / "bag"), "--json")["gust_response"]
+    model = build_model(load_wing("hale"), 3, 3, nonlinear_stiffness=True, nonlinear_inertia=True)
+    h = simulate(model, 3.0, 25.0, kick_tip_velocity_mps=0.0, gusts=(OneMinusCosineGust(1.0, 10.0, 0.5),),
+                 turbulence=TurbulenceSpec("dryden", 0.2, 533.4, 5), sample_dt_s=0.001)
+    series = {"tip_deflection_m": h.tip_deflection_m, "tip_twist_rad": h.tip_twist_rad,
+              "root_bending_moment_nm": h.root_bending_moment_nm, "gust_velocity_mps": h.gust_mps}
+    for name, y in series.items():
+        y, t = y[1:], h.time_s[1:]          # the bag holds the ticks after t = 0
+        peaks = got["peaks"][name]
+        assert peaks["max"] == pytest.approx(y.max(), rel=1e-9) and peaks["t_max_s"] == pytest.approx(t[np.argmax(y)])
+        assert peaks["min"] == pytest.approx(y.min(), rel=1e-9) and peaks["t_min_s"] == pytest.approx(t[np.argmin(y)])
+        assert got["rms"][name] == pytest.approx(math.sqrt(np.mean(y**2)), rel=1e-9)
+    assert got["peaks"]["gust_velocity_mps"]["max"] > 0.5 and got["peaks"]["tip_deflection_m"]["max"] > 0.1
+
+
 def test_simulate_turbulence_seed_gives_the_same_run(capsys):
     args = ("simulate", "--speed", "25", "--modes", "2", "2", "--duration", "3", "--kick", "0",
             "--turbulence", "dryden:sigma=1,length=533.4,seed=7", "--json")
