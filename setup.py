@@ -45,7 +45,7 @@ setup(
     ],
     # rclpy and the messages come from the ros-jazzy wheels (requirements-ros.txt), or from a
     # sourced ROS install under colcon, so they are an extra rather than a hard requirement.
-    extras_require={"ros": ROS_REQUIREMENTS, "test": ["pytest", "ruff"]},
+    extras_require={"ros": ROS_REQUIREMENTS, "test": ["pytest", "pytest-timeout", "ruff"]},
     zip_safe=True,
     entry_points={
         "console_scripts": [

@@ -49,10 +49,12 @@ class Probe:
         self.target = target
         self.received = {"tip": [], "inputs": [], "modal": [], "diag": [], "clock": []}
         self._lock = threading.Lock()
+        self.subscriptions = {}
         for key, endpoint, cls in (("tip", topics.TIP_STATE, JointState), ("inputs", topics.APPLIED_INPUTS, JointState),
                                    ("modal", topics.MODAL_STATE, JointState), ("diag", topics.DIAGNOSTICS, DiagnosticArray),
                                    ("clock", topics.CLOCK, Clock)):
-            self.node.create_subscription(cls, fq(endpoint), lambda m, k=key: self._store(k, m), qos.profile("recording"))
+            self.subscriptions[key] = self.node.create_subscription(cls, fq(endpoint), lambda m, k=key: self._store(k, m),
+                                                                    qos.profile("recording"))
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self._thread = threading.Thread(target=self._spin, daemon=True)
@@ -80,6 +82,10 @@ class Probe:
                 return True
             time.sleep(0.01)
         return False
+
+    def matched(self, *keys: str) -> bool:
+        """Whether the subscriptions `keys` (e.g. "tip", "inputs") have matched the node's publishers."""
+        return all(self.subscriptions[k].get_publisher_count() > 0 for k in keys)
 
     def close(self):
         self._running = False

@@ -9,7 +9,7 @@ import signal
 import numpy as np
 import pytest
 from std_msgs.msg import Float64
-from std_srvs.srv import Trigger
+from std_srvs.srv import SetBool, Trigger
 from test_node import NODE_UNDER_TEST, Probe
 from test_node_process import node_cmd  # noqa: F401  (fixture)
 
@@ -29,12 +29,15 @@ def received(probe: Probe, key: str, convert):
 
 
 def test_seeded_turbulence_over_dds_equals_the_offline_run(context, spawn_python, node_cmd):  # noqa: F811
-    node = spawn_python(node_cmd + SEEDED)
+    node = spawn_python(node_cmd + SEEDED + ["-p", "start_paused:=true"])
     probe = Probe(context)
-    try:
-        assert probe.wait_for(lambda: probe.count("tip") > 0 or node.poll() is not None, 60.0)
-        assert node.poll() is None, node.read_output()
-        assert probe.wait_for(lambda: probe.received["tip"] and cv.seconds(probe.received["tip"][-1]) > 3.0, 60.0)
+    try:       # resumed only once the probe's subscriptions have matched: it sees the run from its first tick
+        assert probe.pause.wait_for_service(60.0), node.read_output()
+        assert probe.wait_for(lambda: probe.matched("tip", "inputs"), 30.0)
+        future = probe.pause.call_async(SetBool.Request(data=False))
+        assert probe.wait_for(future.done, 30.0) and future.result().success
+        assert probe.wait_for(lambda: probe.received["tip"] and cv.seconds(probe.received["tip"][-1]) > 3.0, 120.0), \
+            node.read_output()
         tips = received(probe, "tip", cv.tip_state_from_msg)
         inputs = received(probe, "inputs", cv.applied_inputs_from_msg)
     finally:
@@ -54,6 +57,7 @@ def test_seeded_turbulence_over_dds_equals_the_offline_run(context, spawn_python
         worst = max(worst, abs(s.tip_deflection_m - offline.tip_deflection_m[i]),
                     abs(s.tip_twist_rad - offline.tip_twist_rad[i]))
         matched += 1
+    assert matched > 500, (matched, len(tips), node.read_output())
     gust_worst = max(abs(a.gust_mps - offline.gust_mps[index[int(round(a.time_s / 0.001))]])
                      for a in inputs if int(round(a.time_s / 0.001)) in index)
     print(f"node vs offline: {matched} ticks matched, worst tip difference {worst:.3g} (m, rad)")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -30,8 +31,10 @@ def expected_eta(i: int) -> np.ndarray:
     return np.array([1e-3 * i * (k + 1) for k in range(N_BENDING + N_TORSION)])
 
 
-def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
-    """Publish n_ticks ticks of every wing publication at rate_hz; write each tick's publish time."""
+def publish(n_ticks: int, rate_hz: float, times_file: str, wait_for_recorder: bool = False) -> None:
+    """Publish n_ticks ticks of every wing publication at rate_hz; write each tick's publish time.
+    With wait_for_recorder, first wait (up to 120 s) until a recorder's ~/recorder_progress says
+    the last tick is written, so that nothing is still in flight when the test stops it."""
     import rclpy
 
     from wing_sim_msgs_py import conversions as cv
@@ -81,16 +84,40 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
         time.sleep(1e-4)
         while time.perf_counter() < target:
             time.sleep(min(2e-4, max(0.0, target - time.perf_counter())))
-    Path(times_file).write_text(json.dumps({"sent_ns": sent_ns, "counts": counts}))
+    written_s = _wait_for_progress(node, (n_ticks - 1) / rate_hz, 120.0) if wait_for_recorder else None
+    Path(times_file).write_text(json.dumps({"sent_ns": sent_ns, "counts": counts, "recorder_written_s": written_s}))
     time.sleep(3.0)  # stay matched while the test stops the recorder
     node.destroy_node()
     rclpy.shutdown()
 
 
+def _wait_for_progress(node, last_tick_s: float, timeout_s: float) -> float | None:
+    """Spin `node` until some recorder reports (~/recorder_progress) that it has written up to
+    last_tick_s (s); the last reported written time (s), None if none came."""
+    import rclpy
+
+    from wing_sim_msgs_py import conversions as cv
+    from wing_sim_msgs_py import qos, topics
+
+    written = [None]
+
+    def on_progress(msg):
+        written[0] = cv.recorder_progress_from_msg(msg).written_time_s
+
+    sub = node.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type),
+                                   topics.fully_qualified(topics.RECORDER_PROGRESS.name),
+                                   on_progress, qos.profile(topics.RECORDER_PROGRESS))
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and (written[0] is None or written[0] < last_tick_s - 1e-9):
+        rclpy.spin_once(node, timeout_sec=0.05)
+    node.destroy_subscription(sub)
+    return written[0]
+
+
 # ----------------------------------------------------------------------------- helpers
 
-def _start_recorder(spawn_python, bag: Path, *extra: str):
-    proc = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag), *extra])
+def _start_recorder(spawn_python, bag: Path, *extra: str, **popen_kwargs):
+    proc = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag), *extra], **popen_kwargs)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         _, err = proc.read_output()
@@ -101,8 +128,10 @@ def _start_recorder(spawn_python, bag: Path, *extra: str):
     raise AssertionError(f"recorder did not start: {proc.read_output()}")
 
 
-def _start_publisher(spawn_python, n_ticks: int, rate_hz: float, times_file: Path):
-    return spawn_python([str(Path(__file__).resolve()), "publish", str(n_ticks), str(rate_hz), str(times_file)])
+def _start_publisher(spawn_python, n_ticks: int, rate_hz: float, times_file: Path, wait_for_recorder: bool = False,
+                     **popen_kwargs):
+    args = [str(Path(__file__).resolve()), "publish", str(n_ticks), str(rate_hz), str(times_file)]
+    return spawn_python(args + (["wait"] if wait_for_recorder else []), **popen_kwargs)
 
 
 def _wait_file(path: Path, proc, timeout_s: float = 40.0) -> dict:
@@ -351,33 +380,54 @@ def test_sigkill_loses_at_most_the_open_chunk_and_recovery_restores_the_rest(tmp
 
 
 if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
-    publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+    publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4], wait_for_recorder=sys.argv[5:] == ["wait"])
 
 
-def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
-    """The recorder falls behind on purpose at real time: SIGSTOPped three times for 5 s while 20 000
-    ticks go out at 1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
-    state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
-    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000 in one 6 s stop
-    (and nothing in another run under load average 15); with three 5 s stops tip_state lost 669 of
-    20 000 and /clock 2543. Per topic, the
-    losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
-    the publisher counted as published minus what the bag holds."""
+def _pinned(cpu: int, nice: int = 0):
+    """A Popen preexec_fn: the child (and every thread it starts) runs on CPU `cpu` at niceness `nice`."""
+    def apply():
+        os.sched_setaffinity(0, {cpu})
+        os.nice(nice)
+    return apply
+
+
+def _starve_cpu(spawn_python, cpu: int, seconds: float) -> None:
+    """Two busy loops at niceness 0 on CPU `cpu` for `seconds`: a nice-19 process pinned there gets
+    about 15 / (2 * 1024 + 15) of it (CFS weights), i.e. under 1 %."""
+    hogs = [spawn_python(["-c", "while True: pass"], preexec_fn=_pinned(cpu)) for _ in range(2)]
+    time.sleep(seconds)
+    for hog in hogs:
+        hog.kill()
+        hog.wait()
+
+
+def test_a_recorder_starved_of_cpu_counts_exactly_what_it_lost(tmp_path, spawn_python):
+    """The recorder falls behind on purpose at real time: pinned to one CPU at niceness 19, it is
+    starved three times for 4 s by two busy loops on that CPU while 20 000 ticks go out at 1 kHz
+    from a publisher on the other CPU that never waits. What the DDS histories cannot hold is lost
+    (measured: tip_state lost about 2 600 of 20 000, /clock about 9 000). Per topic, the losses the
+    recorder counts (publication sequence gaps, custom_data and exit line) equal what the publisher
+    counted as published minus what the bag holds. The publisher then waits until the recorder
+    reports (~/recorder_progress) that the last tick is written, so that no message is still in
+    flight when SIGINT ends the recording: a loss after the last message that arrives cannot be seen
+    by a sequence-gap counter. (SIGSTOP is not used: Fast DDS may drop a stopped reader's
+    shared-memory port for good, after which nothing arrives at all.)"""
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
     from wing_sim.bags.tools import bag_custom_data
 
     n = 20_000
     bag = tmp_path / "run"
-    recorder = _start_recorder(spawn_python, bag)
-    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
-    time.sleep(1.5)
-    for _ in range(3):      # three stops: on a loaded machine one can pass without a loss
-        recorder.send_signal(signal.SIGSTOP)
-        time.sleep(5.0)
-        recorder.send_signal(signal.SIGCONT)
+    two_cpus = len(os.sched_getaffinity(0)) >= 2
+    recorder = _start_recorder(spawn_python, bag, preexec_fn=_pinned(0, nice=19))
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json", wait_for_recorder=True,
+                                 preexec_fn=_pinned(1) if two_cpus else None)
+    time.sleep(2.0)
+    for _ in range(3):
+        _starve_cpu(spawn_python, 0, 4.0)
         time.sleep(1.0)
-    sent = _wait_file(tmp_path / "times.json", publisher, 120.0)
-    time.sleep(1.0)
+    sent = _wait_file(tmp_path / "times.json", publisher, 180.0)
+    caught_up_s = sent["recorder_written_s"]
+    assert caught_up_s == pytest.approx((n - 1) / 1000.0), f"the recorder did not catch up: written to {caught_up_s} s"
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()
 
@@ -389,7 +439,7 @@ def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spa
     print("published, recorded, counted lost per topic:", report)
     for topic, (pub, rec, counted) in report.items():
         assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
-    assert sum(lost.values()) > 0                      # the stop did make it lose messages
+    assert lost["/wing_sim/tip_state"] > 0             # the starvation did make it lose state messages
     assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
     gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
     assert gaps["/clock"].missing == lost["/clock"]    # the stamps tell the same story
