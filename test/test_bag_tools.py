@@ -43,6 +43,7 @@ def eta(i: int) -> np.ndarray:
 
 def publish(done_file: str) -> None:
     import rclpy
+    from ros_helpers import wait_for_recorder_progress, wait_until_matched
 
     from wing_sim_msgs_py import conversions as cv
     from wing_sim_msgs_py import qos, topics
@@ -50,9 +51,7 @@ def publish(done_file: str) -> None:
     rclpy.init()
     node = rclpy.create_node(topics.NODE_NAME)
     pubs = {e: node.create_publisher(cv.message_class(e.type), e.name, qos.profile(e)) for e in topics.PUBLICATIONS}
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and any(p.get_subscription_count() == 0 for p in pubs.values()):
-        time.sleep(0.01)
+    wait_until_matched(pubs.values())
     t0 = time.perf_counter()
     for i in range(N_TICKS):
         t = i / RATE_HZ
@@ -73,7 +72,8 @@ def publish(done_file: str) -> None:
         target = t0 + (i + 1) / RATE_HZ
         while time.perf_counter() < target:
             time.sleep(min(1e-3, max(0.0, target - time.perf_counter())))
-    Path(done_file).write_text("done")
+    written_s = wait_for_recorder_progress(node, (N_TICKS - 1) / RATE_HZ)    # nothing left in flight
+    Path(done_file).write_text(f"done {written_s}")
     time.sleep(3.0)
     node.destroy_node()
     rclpy.shutdown()
@@ -99,11 +99,12 @@ def bag(tmp_path_factory):
             time.sleep(0.05)
         publisher = subprocess.Popen([python, str(Path(__file__).resolve()), "publish", str(root / "done")],
                                      env=env, cwd=str(conftest.REPO_ROOT), stdout=logs[1], stderr=logs[1])
-        deadline = time.monotonic() + 60
-        while not (root / "done").exists():
+        deadline = time.monotonic() + 180
+        while not ((root / "done").exists() and (root / "done").stat().st_size):
             assert publisher.poll() is None and time.monotonic() < deadline, Path(logs[1].name).read_text()
             time.sleep(0.05)
-        time.sleep(0.5)
+        written_s = (root / "done").read_text().split()[1]
+        assert written_s != "None" and float(written_s) == pytest.approx((N_TICKS - 1) / RATE_HZ), written_s
         recorder.send_signal(signal.SIGINT)
         assert recorder.wait(20) == 0, Path(logs[0].name).read_text()
     finally:
@@ -135,9 +136,15 @@ def test_info_counts_types_and_rates(bag, capsys):
     assert topics["/diagnostics"]["count"] == N_TICKS // 100
     assert topics["/clock"]["count"] == N_TICKS
     assert info["message_count"] == 6 * N_TICKS + N_TICKS // 10 + N_TICKS // 100
-    # reception times of a 200 Hz publisher: mean rate within 5 % (a loaded VM delays some messages)
-    assert topics["/wing_sim/tip_state"]["rate_hz"] == pytest.approx(RATE_HZ, rel=0.05)
-    assert info["duration_s"] == pytest.approx((N_TICKS - 1) / RATE_HZ, rel=0.05)
+    # rate and duration from the bag's (reception) times, read independently with rosbags: they
+    # depend on the machine's load (a loaded recorder receives late), the arithmetic must not
+    from rosbags.rosbag2 import Reader
+
+    with Reader(bag) as reader:
+        tip_ns = [t for c, t, _ in reader.messages() if c.topic == "/wing_sim/tip_state"]
+        all_ns = [t for _, t, _ in reader.messages()]
+    assert topics["/wing_sim/tip_state"]["rate_hz"] == pytest.approx((N_TICKS - 1) / ((tip_ns[-1] - tip_ns[0]) * 1e-9))
+    assert info["duration_s"] == pytest.approx((max(all_ns) - min(all_ns)) * 1e-9, abs=1e-6)   # end_time is last + 1 ns
     code, out, _ = _cli(capsys, "info", str(bag))
     assert code == 0 and "/wing_sim/tip_state" in out and str(N_TICKS) in out
 

@@ -36,6 +36,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str, wait_for_recorder: bo
     With wait_for_recorder, first wait (up to 120 s) until a recorder's ~/recorder_progress says
     the last tick is written, so that nothing is still in flight when the test stops it."""
     import rclpy
+    from ros_helpers import wait_for_recorder_progress, wait_until_matched
 
     from wing_sim_msgs_py import conversions as cv
     from wing_sim_msgs_py import qos, topics
@@ -45,9 +46,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str, wait_for_recorder: bo
     pubs = {e: node.create_publisher(cv.message_class(e.type), e.name, qos.profile(e)) for e in topics.PUBLICATIONS}
     pubs.update({e: node.create_publisher(cv.message_class(e.type), topics.fully_qualified(e.name), qos.profile(e))
                  for e in topics.SUBSCRIPTIONS})   # the commands, as a commander would send them
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and any(p.get_subscription_count() == 0 for p in pubs.values()):
-        time.sleep(0.01)
+    wait_until_matched(pubs.values())
     counts = {e.name: 0 for e in pubs}
     sent_ns = []
     t0 = time.perf_counter()
@@ -84,34 +83,11 @@ def publish(n_ticks: int, rate_hz: float, times_file: str, wait_for_recorder: bo
         time.sleep(1e-4)
         while time.perf_counter() < target:
             time.sleep(min(2e-4, max(0.0, target - time.perf_counter())))
-    written_s = _wait_for_progress(node, (n_ticks - 1) / rate_hz, 120.0) if wait_for_recorder else None
+    written_s = wait_for_recorder_progress(node, (n_ticks - 1) / rate_hz) if wait_for_recorder else None
     Path(times_file).write_text(json.dumps({"sent_ns": sent_ns, "counts": counts, "recorder_written_s": written_s}))
     time.sleep(3.0)  # stay matched while the test stops the recorder
     node.destroy_node()
     rclpy.shutdown()
-
-
-def _wait_for_progress(node, last_tick_s: float, timeout_s: float) -> float | None:
-    """Spin `node` until some recorder reports (~/recorder_progress) that it has written up to
-    last_tick_s (s); the last reported written time (s), None if none came."""
-    import rclpy
-
-    from wing_sim_msgs_py import conversions as cv
-    from wing_sim_msgs_py import qos, topics
-
-    written = [None]
-
-    def on_progress(msg):
-        written[0] = cv.recorder_progress_from_msg(msg).written_time_s
-
-    sub = node.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type),
-                                   topics.fully_qualified(topics.RECORDER_PROGRESS.name),
-                                   on_progress, qos.profile(topics.RECORDER_PROGRESS))
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline and (written[0] is None or written[0] < last_tick_s - 1e-9):
-        rclpy.spin_once(node, timeout_sec=0.05)
-    node.destroy_subscription(sub)
-    return written[0]
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -232,9 +208,9 @@ def test_sigint_after_a_run_every_message_in_order_with_equal_values(tmp_path, s
     n = 2000
     bag = tmp_path / "run"
     recorder = _start_recorder(spawn_python, bag)
-    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
-    sent = _wait_file(tmp_path / "times.json", publisher)
-    time.sleep(0.5)
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json", wait_for_recorder=True)
+    sent = _wait_file(tmp_path / "times.json", publisher, 180.0)
+    assert sent["recorder_written_s"] == pytest.approx((n - 1) / 1000.0), sent["recorder_written_s"]
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()
 
