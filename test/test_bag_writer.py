@@ -87,9 +87,10 @@ def call(client, request):      # wait for each answer: the kick must be taken b
     assert future.done() and future.result().success, future.result()
 call(kick, Trigger.Request())
 call(pause, SetBool.Request(data=False))
-end = time.monotonic() + 120
+end = time.monotonic() + 240
 while latest[0] < float(sys.argv[1]) and time.monotonic() < end:   # simulated seconds
     rclpy.spin_once(n, timeout_sec=0.05)
+assert latest[0] >= float(sys.argv[1]), f'the node reached only {latest[0]} s in 240 s'
 call(pause, SetBool.Request(data=True))
 from wing_sim.ros.demo import _TailWatch      # wait until the recorder has written the node's last tick
 from rclpy.executors import SingleThreadedExecutor
@@ -132,7 +133,9 @@ def test_simulate_bag_equals_node_and_recorder(tmp_path, spawn_python):
     model_summary = {t.name: t for t in summarize(model_bag).topics}
     compared = [topics.fully_qualified(e) for e in STATE + (topics.WING_SHAPE,)]
     for name in compared:
-        assert (model_summary[name].type, model_summary[name].count) == (node_summary[name].type, node_summary[name].count), name
+        node_side = node_summary[name]
+        assert (model_summary[name].type, model_summary[name].count) == (node_side.type, node_side.count), \
+            (name, bag_stamp_gaps(node_bag, [name, tip]))
     for name in compared:
         ours = [msg for _, _, _, msg in read_messages(model_bag, [name])]
         theirs = [msg for _, _, _, msg in read_messages(node_bag, [name])]
