@@ -340,7 +340,7 @@ def test_errors_on_a_recorded_bag(bag, tmp_path, capsys):
 
 
 def test_a_node_run_records_its_set_up_and_converts_with_it(tmp_path, spawn_python):
-    """wing_sim_node (1 kHz, 36 m/s) recorded for ~3 s by wing_sim_recorder: the bag names the wing
+    """wing_sim_node (1 kHz ticks, 36 m/s, free running) recorded by wing_sim_recorder: the bag names the wing
     and mode counts (custom_data), holds an unbroken run of 1 ms stamps, and `bag rrd` without
     --wing draws the 3D wing from the recorded parameters, with the recorded tip values."""
     from wing_sim.bags.tools import bag_custom_data, read_messages, to_rrd
@@ -351,9 +351,12 @@ def test_a_node_run_records_its_set_up_and_converts_with_it(tmp_path, spawn_pyth
     while "recording" not in recorder.read_output()[1]:
         assert recorder.poll() is None and time.monotonic() < deadline, recorder.read_output()
         time.sleep(0.05)
-    node = spawn_python(["-m", "wing_sim.ros.node", "--ros-args", "-p", "initial_airspeed:=36.0"])
-    deadline = time.monotonic() + 60
-    while not (bag_path / "node_run.mcap").exists() or (bag_path / "node_run.mcap").stat().st_size < 600_000:
+    # free running (real_time_factor 0): the node keeps within the recorder's window, so no tick is
+    # lost however loaded the machine (at real time a starved recorder loses ticks, counted)
+    node = spawn_python(["-m", "wing_sim.ros.node", "--ros-args", "-p", "initial_airspeed:=36.0",
+                         "-p", "real_time_factor:=0.0"])
+    deadline = time.monotonic() + 180
+    while not (bag_path / "node_run.mcap").exists() or (bag_path / "node_run.mcap").stat().st_size < 1_500_000:
         assert node.poll() is None and time.monotonic() < deadline, node.read_output()
         time.sleep(0.05)
     recorder.send_signal(signal.SIGINT)
