@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from wing_sim.realtime.inputs import check_airspeed, check_flaps, slew
-from wing_sim.realtime.pacing import Pacer
+from wing_sim.realtime.pacing import ExecutorPoll, Pacer
 from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, validate_parameters
 
 
@@ -139,3 +139,14 @@ def test_shipped_parameter_file_matches_the_declared_parameters():
         assert type(values[name]) is type(default), (name, values[name])
         assert values[name] == default, name
     assert validate_parameters(values) is None
+
+
+def test_executor_poll_serves_at_most_once_per_period():
+    poll = ExecutorPoll(0.0045)
+    wakes = 0.001 * np.arange(0, 100) + 1e-6        # a 1 kHz loop over 0.1 s: every 5th wake-up serves
+    served = [t for t in wakes if poll.due(t)]
+    assert len(served) == 20
+    np.testing.assert_allclose(np.diff(served), 0.005, atol=1e-9)
+    assert poll.due(served[-1] + 0.0044) is False and poll.due(served[-1] + 0.0046) is True
+    with pytest.raises(ValueError, match="period_s"):
+        ExecutorPoll(0.0)

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-__all__ = ["Pacer", "RingStats", "set_realtime_priority", "set_thread_priority"]
+__all__ = ["ExecutorPoll", "Pacer", "RingStats", "set_realtime_priority", "set_thread_priority"]
 
 
 class Pacer:
@@ -71,6 +71,38 @@ class Pacer:
         if owed > 1:
             self.overruns += 1
         return min(owed, self.max_catchup)
+
+
+EXECUTOR_POLL_S = 0.005
+"""Wall seconds between executor rounds while ticks are paced (services, parameters, status)."""
+
+
+class ExecutorPoll:
+    """When a loop that steps in real time serves its ROS executor (the loop sleeps otherwise).
+
+    Why: rclpy's SingleThreadedExecutor.spin_once builds its wait set in Python at every call,
+    0.2-0.4 ms of CPU on this VM, i.e. 20-23 % of a CPU when called once per tick at 1 kHz. Under
+    SCHED_FIFO the stepping thread's share of its CPU is what the kernel's real-time limits act on:
+    from about half a CPU on, with an ordinary task runnable on the same CPU, the thread is stopped
+    for ~50 ms at a time (bench/results/node_timing_issue18.md). So while ticks are paced the loop
+    takes what must be seen at every tick itself (the command subscriptions), serves the executor
+    without waiting (timeout 0) at most every `period_s` (what it serves, services, parameters and
+    status subscriptions, waits up to that much longer) and sleeps to its next deadline otherwise.
+    While it waits for an event instead (lockstep, paused, free running) it spins as before.
+    """
+
+    def __init__(self, period_s: float = EXECUTOR_POLL_S):
+        if not period_s > 0:
+            raise ValueError(f"period_s must be > 0, got {period_s}")
+        self.period_s = float(period_s)
+        self._next_s = -math.inf
+
+    def due(self, now_s: float) -> bool:
+        """Whether to serve the executor now (wall s); if so, the next round is due period_s later."""
+        if now_s < self._next_s:
+            return False
+        self._next_s = now_s + self.period_s
+        return True
 
 
 class RingStats:
