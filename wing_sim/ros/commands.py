@@ -28,7 +28,7 @@ class PolledGroup(CallbackGroup):
 
 def take_commands(commands, counters, limit: int, budget_s: float) -> int:
     """Take the queued messages of `commands` ((subscription, handler, name of the counters' dropped
-    counter, SequenceGaps) each): at most `limit`, and for at most `budget_s` s once one is taken;
+    counter, SequenceGaps) each; None, None: losses not counted): at most `limit`, and for at most `budget_s` s once one is taken;
     check and apply them in arrival order (per topic, topics in turn: no topic starves the other); add
     the messages lost before each (sequence gaps) to `counters`. What is left stays queued for the
     next call. Returns how many were taken."""
@@ -44,7 +44,7 @@ def take_commands(commands, counters, limit: int, budget_s: float) -> int:
                 pending.remove(entry)
                 continue
             msg, info = item
-            lost = gaps.observe(info.get("publication_sequence_number"))
+            lost = gaps.observe(info.get("publication_sequence_number")) if gaps is not None else 0
             if lost:
                 setattr(counters, dropped, getattr(counters, dropped) + lost)
             handler(msg)

@@ -49,7 +49,7 @@ from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_fin
 from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.instance import NodeInstance
 from wing_sim.realtime.lockstep import Lockstep
-from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
+from wing_sim.realtime.pacing import ExecutorPoll, Pacer, RingStats, set_realtime_priority, set_thread_priority
 from wing_sim.realtime.parameters import (
     PACING_PARAMETERS,
     PARAMETER_TABLE,
@@ -126,9 +126,12 @@ class WingSimNode(Node):
              self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
             (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
                                       callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
-        # a controller's stamped commands wake the executor (not polled): lockstep waits on them
-        self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name, self._on_control_surfaces_stamped,
-                                 qos.profile(topics.CONTROL_SURFACES_STAMPED))
+        # a controller's stamped commands wake the executor (lockstep waits on them) and are also taken
+        # at every tick (paced ticks serve the executor only every EXECUTOR_POLL_S); who takes a message
+        # first applies it, so sequence gaps mean nothing here (None: not counted, as before)
+        stamped = self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name,
+                                           self._on_control_surfaces_stamped, qos.profile(topics.CONTROL_SURFACES_STAMPED))
+        self._commands.append((stamped, self._on_control_surfaces_stamped, None, None))
         self._recorders = RecorderProgress()
         self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
                                  self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
@@ -548,6 +551,7 @@ class WingSimNode(Node):
         exits 2); later it only logs the warning (`duplicate`)."""
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
+        poll = ExecutorPoll()
         priority = self._values["realtime_priority"]
         if priority > 0 and not getattr(self, "_priority_set", False):
             failure = set_realtime_priority(priority)
@@ -571,9 +575,14 @@ class WingSimNode(Node):
                     self.refused = self.duplicate
                     break
                 wake = self._next_wake_s(now, next_diag)
-                if wake == float("inf") and self._ticks_allowed(1, now) == 0:
-                    wake = now + 0.001           # held by a recorder (backpressure): wait for its progress
-                executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
+                if self._paced():                # sleep to the next tick; the executor every EXECUTOR_POLL_S
+                    if poll.due(now):
+                        executor.spin_once(timeout_sec=0.0)
+                    time.sleep(max(0.0, wake - time.monotonic()))
+                else:
+                    if wake == float("inf") and self._ticks_allowed(1, now) == 0:
+                        wake = now + 0.001       # held by a recorder (backpressure): wait for its progress
+                    executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
                 self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
@@ -619,6 +628,12 @@ class WingSimNode(Node):
             changed = set_thread_priority(self._dds_priority)
             if changed:
                 self.get_logger().info(f"{changed} DDS thread(s) put under SCHED_FIFO {self._dds_priority}")
+
+    def _paced(self) -> bool:
+        """Whether the loop steps on the wall-clock schedule now (not paused, in ERROR, in lockstep or
+        free running): it then sleeps between ticks instead of waiting in the executor."""
+        return not (self._paused or self._error is not None or self._values["lockstep"]
+                    or self._pacer.free_running)
 
     def _next_wake_s(self, now: float, next_diag: float) -> float:
         """Wall time (monotonic s) of the loop's next duty: the next tick when stepping in real time
