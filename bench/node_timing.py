@@ -20,7 +20,11 @@ in use). Reported, per rate:
     preemption, VM steal), in the rest of the tick (publishing), between ticks (executor wait and
     wake-up); the stepping thread's involuntary context switches and page faults (getrusage), and
     the machine's steal time (/proc/stat) over the run;
+  - the stepping thread's and the bare timer's CPU time per wall second (under SCHED_FIFO their
+    share of a CPU is what the kernel's real-time limits act on), and the gaps between tick
+    completions longer than 40 ms (those limits stop a real-time thread for ~50 ms);
   - the load average (1 min) before and after each run.
+--dds-threads normal leaves the node's DDS threads at normal priority (an A/B of that choice).
 Results: bench/results/node_timing.json and .md.
 --rerun SINK sets the node's `rerun` parameter (default off); a bare `save` writes the .rrd into the
 run's temporary folder (its size is reported).
@@ -61,10 +65,10 @@ node = rclpy.create_node("bare_timer")
 stamps = []
 node.create_timer(1.0 / rate, lambda: stamps.append(time.monotonic()))
 ex = SingleThreadedExecutor(); ex.add_node(node)
-end = time.monotonic() + duration
+t0 = time.monotonic(); end = t0 + duration
 while time.monotonic() < end and rclpy.ok():
     ex.spin_once(timeout_sec=0.05)
-json.dump(stamps, open(out, "w"))
+json.dump({"stamps": stamps, "cpu_s": time.thread_time(), "wall_s": time.monotonic() - t0}, open(out, "w"))
 """
 
 SUBSCRIBER = r"""
@@ -104,7 +108,7 @@ def steal_s() -> float:
 def thread_usage() -> dict:
     """The calling (stepping) thread's context switches and page faults so far."""
     r = resource.getrusage(resource.RUSAGE_THREAD)
-    return {"involuntary_switches": r.ru_nivcsw, "voluntary_switches": r.ru_nvcsw,
+    return {"cpu_s": r.ru_utime + r.ru_stime, "involuntary_switches": r.ru_nivcsw, "voluntary_switches": r.ru_nvcsw,
             "major_faults": r.ru_majflt, "minor_faults": r.ru_minflt}
 
 
@@ -123,12 +127,25 @@ def stall_sources(log, period_s: float) -> dict:
     return out
 
 
-def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0, rerun: str = "off") -> dict:
+def long_gaps(done_s, threshold_s: float = 0.04) -> dict:
+    """Gaps between successive tick completions longer than threshold_s (40 ms: the kernel's ~50 ms
+    real-time stops show as such gaps): how many, and the longest (ms)."""
+    gaps = np.diff(np.asarray(done_s))
+    big = gaps[gaps > threshold_s]
+    return {"over_40ms": int(big.size), "max_ms": round(1e3 * float(gaps.max()), 3) if gaps.size else None}
+
+
+def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0, rerun: str = "off",
+             dds_threads: str = "fifo") -> dict:
     import rclpy
     from rclpy.parameter import Parameter
 
     from wing_sim.realtime.collector import GcPauses
+    from wing_sim.ros import node as node_module
     from wing_sim.ros.node import WingSimNode
+
+    if dds_threads == "normal":     # the A/B: the node leaves its DDS threads at normal priority
+        node_module.set_thread_priority = lambda *args, **kwargs: 0
 
     tmp = Path(tempfile.mkdtemp(prefix="node_timing_"))
     rrd = tmp / f"node_{rate_hz}.rrd" if rerun == "save" else None
@@ -174,7 +191,8 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
     lag = done - np.asarray(log.scheduled_s)
     period = 1.0 / rate_hz
     jitter = np.abs(np.diff(done) - period)
-    bare = np.asarray(json.loads((tmp / "bare.json").read_text()))
+    bare_out = json.loads((tmp / "bare.json").read_text())
+    bare = np.asarray(bare_out["stamps"])
     bare = bare[(bare >= start) & (bare <= stop)]
     bare_jitter = np.abs(np.diff(bare) - period)
     received = json.loads((tmp / "sub.json").read_text())["received"]
@@ -196,7 +214,9 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
         "lag_p99_over_bare_jitter_p99": ratio(stats_ms(lag)["p99"]),
         "jitter_p99_over_bare_jitter_p99": ratio(stats_ms(jitter)["p99"]),
         "gc_pauses": gc_pauses.as_dict(), "stalls": stall_sources(log, period),
-        "stepping_thread": usage, "steal_ms_all_cpus": round(1e3 * steal, 1),
+        "stepping_thread": usage, "stepping_thread_cpu_share": round(usage["cpu_s"] / (stop - start), 3),
+        "bare_timer_cpu_share": round(bare_out["cpu_s"] / bare_out["wall_s"], 3), "dds_threads": dds_threads,
+        "long_gaps": long_gaps(done), "steal_ms_all_cpus": round(1e3 * steal, 1),
         "load_1min_before": round(load0, 2), "load_1min_after": round(os.getloadavg()[0], 2),
         "tip_state_received_by_subscriber": received,
         "rerun": rerun, "rrd_bytes": rrd.stat().st_size if rrd is not None and rrd.exists() else None,
@@ -223,10 +243,13 @@ def markdown(results: list[dict], meta: dict) -> str:
     lines += ["", "Per run: load (1 min) before -> after; node lag p99 and jitter p99 over the bare timer's jitter p99; "
               "garbage collections in the measured run (count, longest pause); the longest stall of each kind "
               "(ms, and ticks over 1 ms): off the CPU inside Simulator.step, in the rest of the tick (publishing), "
-              "between ticks; the stepping thread's involuntary context switches; steal time of the VM (all CPUs).", "",
+              "between ticks; the stepping thread's involuntary context switches; steal time of the VM (all CPUs); "
+              "the stepping thread's and the bare timer's CPU time per wall second (their share of one CPU); "
+              "gaps between tick completions over 40 ms (the kernel's ~50 ms real-time stops); the DDS threads' scheduling.", "",
               "| run | rate Hz | load before -> after | lag p99 / bare p99 | jitter p99 / bare p99 | GC gen0/1/2 count | "
               "GC max pause ms | step off-CPU max ms (n>1ms) | rest of tick max ms (n>1ms) | between ticks max ms (n>1ms) | "
-              "involuntary switches | steal ms |", "|" + "---|" * 12]
+              "involuntary switches | steal ms | stepping CPU share | bare timer CPU share | gaps > 40 ms (max ms) | DDS threads |",
+              "|" + "---|" * 16]
     for i, r in enumerate(results, 1):
         if "gc_pauses" not in r:
             continue
@@ -237,7 +260,9 @@ def markdown(results: list[dict], meta: dict) -> str:
                      f"{r['lag_p99_over_bare_jitter_p99']} | {r['jitter_p99_over_bare_jitter_p99']} | {counts} | {pause:.3f} | "
                      f"{st['step_off_cpu_ms_max']} ({st['step_off_cpu_over_1ms']}) | {st['rest_of_tick_ms_max']} "
                      f"({st['rest_of_tick_over_1ms']}) | {st['between_ticks_ms_max']} ({st['between_ticks_over_1ms']}) | "
-                     f"{r['stepping_thread']['involuntary_switches']} | {r['steal_ms_all_cpus']} |")
+                     f"{r['stepping_thread']['involuntary_switches']} | {r['steal_ms_all_cpus']} | "
+                     f"{r.get('stepping_thread_cpu_share')} | {r.get('bare_timer_cpu_share')} | "
+                     f"{r.get('long_gaps', {}).get('over_40ms')} ({r.get('long_gaps', {}).get('max_ms')}) | {r.get('dds_threads')} |")
     return "\n".join(lines) + "\n"
 
 
@@ -251,6 +276,9 @@ def main(argv=None) -> int:
     parser.add_argument("--rerun", default="off", metavar="SINK",
                         help="the node's rerun parameter (default off; a bare `save` = an .rrd in the run's temp folder)")
     parser.add_argument("--runs", type=int, default=1, help="runs per rate, one result row each (default 1)")
+    parser.add_argument("--dds-threads", choices=("fifo", "normal"), default="fifo",
+                        help="with a priority: the node's DDS threads under SCHED_FIFO one level lower (fifo, "
+                             "what the node does) or left at normal priority (normal, for an A/B)")
     parser.add_argument("--output", default=None,
                         help="results file (default bench/results/node_timing.json, node_timing_rt.json with a priority)")
     args = parser.parse_args(argv)
@@ -262,7 +290,7 @@ def main(argv=None) -> int:
     results = []
     for rate in args.rates:
         for _ in range(args.runs):
-            r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun)
+            r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun, args.dds_threads)
             print(json.dumps(r), flush=True)
             results.append(r)
             meta = {"date": time.strftime("%Y-%m-%d %H:%M"),
