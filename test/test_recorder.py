@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import sys
 import time
@@ -30,9 +31,12 @@ def expected_eta(i: int) -> np.ndarray:
     return np.array([1e-3 * i * (k + 1) for k in range(N_BENDING + N_TORSION)])
 
 
-def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
-    """Publish n_ticks ticks of every wing publication at rate_hz; write each tick's publish time."""
+def publish(n_ticks: int, rate_hz: float, times_file: str, wait_for_recorder: bool = False) -> None:
+    """Publish n_ticks ticks of every wing publication at rate_hz; write each tick's publish time.
+    With wait_for_recorder, first wait (up to 120 s) until a recorder's ~/recorder_progress says
+    the last tick is written, so that nothing is still in flight when the test stops it."""
     import rclpy
+    from ros_helpers import wait_for_recorder_progress, wait_until_matched
 
     from wing_sim_msgs_py import conversions as cv
     from wing_sim_msgs_py import qos, topics
@@ -42,9 +46,7 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
     pubs = {e: node.create_publisher(cv.message_class(e.type), e.name, qos.profile(e)) for e in topics.PUBLICATIONS}
     pubs.update({e: node.create_publisher(cv.message_class(e.type), topics.fully_qualified(e.name), qos.profile(e))
                  for e in topics.SUBSCRIPTIONS})   # the commands, as a commander would send them
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline and any(p.get_subscription_count() == 0 for p in pubs.values()):
-        time.sleep(0.01)
+    wait_until_matched(pubs.values())
     counts = {e.name: 0 for e in pubs}
     sent_ns = []
     t0 = time.perf_counter()
@@ -81,7 +83,8 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
         time.sleep(1e-4)
         while time.perf_counter() < target:
             time.sleep(min(2e-4, max(0.0, target - time.perf_counter())))
-    Path(times_file).write_text(json.dumps({"sent_ns": sent_ns, "counts": counts}))
+    written_s = wait_for_recorder_progress(node, (n_ticks - 1) / rate_hz) if wait_for_recorder else None
+    Path(times_file).write_text(json.dumps({"sent_ns": sent_ns, "counts": counts, "recorder_written_s": written_s}))
     time.sleep(3.0)  # stay matched while the test stops the recorder
     node.destroy_node()
     rclpy.shutdown()
@@ -89,8 +92,8 @@ def publish(n_ticks: int, rate_hz: float, times_file: str) -> None:
 
 # ----------------------------------------------------------------------------- helpers
 
-def _start_recorder(spawn_python, bag: Path, *extra: str):
-    proc = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag), *extra])
+def _start_recorder(spawn_python, bag: Path, *extra: str, **popen_kwargs):
+    proc = spawn_python(["-m", "wing_sim.ros.recorder", "-o", str(bag), *extra], **popen_kwargs)
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         _, err = proc.read_output()
@@ -101,8 +104,10 @@ def _start_recorder(spawn_python, bag: Path, *extra: str):
     raise AssertionError(f"recorder did not start: {proc.read_output()}")
 
 
-def _start_publisher(spawn_python, n_ticks: int, rate_hz: float, times_file: Path):
-    return spawn_python([str(Path(__file__).resolve()), "publish", str(n_ticks), str(rate_hz), str(times_file)])
+def _start_publisher(spawn_python, n_ticks: int, rate_hz: float, times_file: Path, wait_for_recorder: bool = False,
+                     **popen_kwargs):
+    args = [str(Path(__file__).resolve()), "publish", str(n_ticks), str(rate_hz), str(times_file)]
+    return spawn_python(args + (["wait"] if wait_for_recorder else []), **popen_kwargs)
 
 
 def _wait_file(path: Path, proc, timeout_s: float = 40.0) -> dict:
@@ -203,9 +208,9 @@ def test_sigint_after_a_run_every_message_in_order_with_equal_values(tmp_path, s
     n = 2000
     bag = tmp_path / "run"
     recorder = _start_recorder(spawn_python, bag)
-    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
-    sent = _wait_file(tmp_path / "times.json", publisher)
-    time.sleep(0.5)
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json", wait_for_recorder=True)
+    sent = _wait_file(tmp_path / "times.json", publisher, 180.0)
+    assert sent["recorder_written_s"] == pytest.approx((n - 1) / 1000.0), sent["recorder_written_s"]
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()
 
@@ -351,33 +356,54 @@ def test_sigkill_loses_at_most_the_open_chunk_and_recovery_restores_the_rest(tmp
 
 
 if __name__ == "__main__" and len(sys.argv) > 1 and sys.argv[1] == "publish":
-    publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4])
+    publish(int(sys.argv[2]), float(sys.argv[3]), sys.argv[4], wait_for_recorder=sys.argv[5:] == ["wait"])
 
 
-def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spawn_python):
-    """The recorder falls behind on purpose at real time: SIGSTOPped three times for 5 s while 20 000
-    ticks go out at 1 kHz; the publisher never waits. What the DDS histories cannot hold is lost: measured, the
-    state topics (KEEP_LAST 1000) came through whole (the shared-memory transport had delivered
-    them to the stopped reader's port), /clock (KEEP_LAST 10) lost 191 of 10 000 in one 6 s stop
-    (and nothing in another run under load average 15); with three 5 s stops tip_state lost 669 of
-    20 000 and /clock 2543. Per topic, the
-    losses the recorder counts (publication sequence gaps, custom_data and exit line) equal what
-    the publisher counted as published minus what the bag holds."""
+def _pinned(cpu: int, nice: int = 0):
+    """A Popen preexec_fn: the child (and every thread it starts) runs on CPU `cpu` at niceness `nice`."""
+    def apply():
+        os.sched_setaffinity(0, {cpu})
+        os.nice(nice)
+    return apply
+
+
+def _starve_cpu(spawn_python, cpu: int, seconds: float) -> None:
+    """Two busy loops at niceness 0 on CPU `cpu` for `seconds`: a nice-19 process pinned there gets
+    about 15 / (2 * 1024 + 15) of it (CFS weights), i.e. under 1 %."""
+    hogs = [spawn_python(["-c", "while True: pass"], preexec_fn=_pinned(cpu)) for _ in range(2)]
+    time.sleep(seconds)
+    for hog in hogs:
+        hog.kill()
+        hog.wait()
+
+
+def test_a_recorder_starved_of_cpu_counts_exactly_what_it_lost(tmp_path, spawn_python):
+    """The recorder falls behind on purpose at real time: pinned to one CPU at niceness 19, it is
+    starved three times for 4 s by two busy loops on that CPU while 20 000 ticks go out at 1 kHz
+    from a publisher on the other CPU that never waits. What the DDS histories cannot hold is lost
+    (measured: tip_state lost about 2 600 of 20 000, /clock about 9 000). Per topic, the losses the
+    recorder counts (publication sequence gaps, custom_data and exit line) equal what the publisher
+    counted as published minus what the bag holds. The publisher then waits until the recorder
+    reports (~/recorder_progress) that the last tick is written, so that no message is still in
+    flight when SIGINT ends the recording: a loss after the last message that arrives cannot be seen
+    by a sequence-gap counter. (SIGSTOP is not used: Fast DDS may drop a stopped reader's
+    shared-memory port for good, after which nothing arrives at all.)"""
     from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
     from wing_sim.bags.tools import bag_custom_data
 
     n = 20_000
     bag = tmp_path / "run"
-    recorder = _start_recorder(spawn_python, bag)
-    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json")
-    time.sleep(1.5)
-    for _ in range(3):      # three stops: on a loaded machine one can pass without a loss
-        recorder.send_signal(signal.SIGSTOP)
-        time.sleep(5.0)
-        recorder.send_signal(signal.SIGCONT)
+    two_cpus = len(os.sched_getaffinity(0)) >= 2
+    recorder = _start_recorder(spawn_python, bag, preexec_fn=_pinned(0, nice=19))
+    publisher = _start_publisher(spawn_python, n, 1000.0, tmp_path / "times.json", wait_for_recorder=True,
+                                 preexec_fn=_pinned(1) if two_cpus else None)
+    time.sleep(2.0)
+    for _ in range(3):
+        _starve_cpu(spawn_python, 0, 4.0)
         time.sleep(1.0)
-    sent = _wait_file(tmp_path / "times.json", publisher, 120.0)
-    time.sleep(1.0)
+    sent = _wait_file(tmp_path / "times.json", publisher, 180.0)
+    caught_up_s = sent["recorder_written_s"]
+    assert caught_up_s == pytest.approx((n - 1) / 1000.0), f"the recorder did not catch up: written to {caught_up_s} s"
     recorder.send_signal(signal.SIGINT)
     assert recorder.wait(20) == 0, recorder.read_output()
 
@@ -389,7 +415,7 @@ def test_a_recorder_stopped_mid_stream_counts_exactly_what_it_lost(tmp_path, spa
     print("published, recorded, counted lost per topic:", report)
     for topic, (pub, rec, counted) in report.items():
         assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
-    assert sum(lost.values()) > 0                      # the stop did make it lose messages
+    assert lost["/wing_sim/tip_state"] > 0             # the starvation did make it lose state messages
     assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
     gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
     assert gaps["/clock"].missing == lost["/clock"]    # the stamps tell the same story
