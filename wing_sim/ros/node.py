@@ -67,7 +67,7 @@ from wing_sim.realtime.rerun_recording import RerunRecording
 from wing_sim.realtime.timing_log import TimingLog
 from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
 from wing_sim.ros.parameters import declare_parameters, parameter_values
-from wing_sim.ros.state_messages import publish_state
+from wing_sim.ros.state_messages import StateMessages
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
@@ -263,6 +263,8 @@ class WingSimNode(Node):
         self._flap_limits = np.asarray(self._sim.flap_limits_rad, dtype=float).ravel()
         self._flutter_speed, self._divergence_speed = linear_stability_speeds(self._sim.model)
         self._sensors = SensorModel(self._sim.model, sensor_noise(self._values))
+        self._state_messages = StateMessages(n_bending=self._n_bending, n_modes=self._sim.state().eta.size,
+                                             n_flaps=self._sim.n_flaps, span_m=self._span_m)
         if hasattr(self, "_pacer"):
             self._pacer.anchor(time.monotonic(), self._ticks)
             self._restart_diag_window()
@@ -437,9 +439,9 @@ class WingSimNode(Node):
         return self._error is None
 
     def _publish_state(self, st, kick: float, reading) -> None:
-        publish_state(self._pub, st, reading, self._sensors.noise, span_m=self._span_m, n_bending=self._n_bending,
-                      airspeed_mps=self._airspeed, airspeed_rate_mps2=self._airspeed_rate,
-                      flap_command_rad=self._flap_command, kick_mps=kick, gust_mps=self._sim.gust_mps)
+        self._state_messages.publish(self._pub, st, reading, self._sensors.noise, airspeed_mps=self._airspeed,
+                                     airspeed_rate_mps2=self._airspeed_rate, flap_command_rad=self._flap_command,
+                                     kick_mps=kick, gust_mps=self._sim.gust_mps)
         self._lockstep.published(self._ticks, time.monotonic())
 
     def _enter_error(self, reason: str) -> None:
