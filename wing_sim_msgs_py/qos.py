@@ -13,13 +13,20 @@
 - clock: RELIABLE, KEEP_LAST 10 (rclpy's time source needs only the latest; a recorder wants them all).
 - recording: what a recorder/probe subscribes with: RELIABLE, KEEP_LAST 2000.
 - progress: a recorder's progress reports (~/recorder_progress): RELIABLE, KEEP_LAST 10.
+
+`publisher_events()` / `subscription_events()`: the QoS-event callbacks of the per-tick endpoints
+of the node and the controller: none. rclpy's defaults (a warning on an incompatible QoS or type)
+add two event waitables per endpoint that every executor round rebuilds into its wait set: with 12
+endpoints one wake-up costs 350 us instead of 177 us (SCHED_FIFO, this machine), and a lockstep
+tick takes one or two such rounds in each process.
 """
 from __future__ import annotations
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 __all__ = ["PROFILES", "profile", "COMMAND", "SERVICE", "STATE", "SHAPE", "DIAGNOSTICS", "CLOCK", "RECORDING",
-           "PROGRESS"]
+           "PROGRESS", "publisher_events", "subscription_events"]
 
 
 def _reliable(depth: int) -> QoSProfile:
@@ -47,3 +54,13 @@ def profile(key_or_endpoint) -> QoSProfile:
         return PROFILES[key]
     except KeyError:
         raise ValueError(f"qos: unknown profile {key!r}; known: {sorted(PROFILES)}") from None
+
+
+def publisher_events() -> PublisherEventCallbacks:
+    """`event_callbacks` of a per-tick publisher: no QoS-event handlers (module docstring)."""
+    return PublisherEventCallbacks(use_default_callbacks=False)
+
+
+def subscription_events() -> SubscriptionEventCallbacks:
+    """`event_callbacks` of a per-tick subscription: no QoS-event handlers (module docstring)."""
+    return SubscriptionEventCallbacks(use_default_callbacks=False)

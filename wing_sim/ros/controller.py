@@ -4,7 +4,11 @@ Subscribes to the wing node's `~/tip_imu`, `~/root_loads` and `~/applied_inputs`
 of a gain-scheduled controller); when all three of one tick (same stamp) are in, it runs one
 controller step on the `sensors.SENSOR_NAMES` channels and publishes the command on the wing
 node's `~/control_surfaces_stamped`, stamped with that tick, so that a wing node in `lockstep`
-steps the next tick with it (docs/ros_interface.md). Off (`~/enable` false, or parameter
+steps the next tick with it (docs/ros_interface.md). The first part of a tick to wake the executor
+also takes the parts already waiting on the other two subscriptions: one executor round per tick,
+not one per message (each round costs a wake-up and the rebuilding of rclpy's wait set, the larger
+part of a lockstep tick); for the same reason these endpoints have no QoS-event handlers
+(`qos.publisher_events`). Off (`~/enable` false, or parameter
 `enabled` false at start-up): zero commands, still one per tick; switching on resets the
 controller state. Diagnostics on /diagnostics (`<node>: controller`): commands sent, enabled,
 compute time, saturated commands, incomplete ticks dropped.
@@ -35,6 +39,7 @@ from wing_sim_msgs_py import qos, topics
 __all__ = ["ControllerNode", "main"]
 
 _PARTS = ("imu", "loads", "inputs")
+MAX_TAKE_PER_WAKE = 100      # rounds of takes per wake-up (a backlog is served, services are not starved)
 
 
 class ControllerNode(Node):
@@ -55,11 +60,15 @@ class ControllerNode(Node):
         self._compute = RingStats()
         name = lambda e: topics.fully_qualified(e, wing, self.get_namespace())
         self._pub = self.create_publisher(JointState, name(topics.CONTROL_SURFACES_STAMPED),
-                                          qos.profile(topics.CONTROL_SURFACES_STAMPED))
-        self._diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos.profile(topics.DIAGNOSTICS))
+                                          qos.profile(topics.CONTROL_SURFACES_STAMPED),
+                                          event_callbacks=qos.publisher_events())
+        self._diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS.name, qos.profile(topics.DIAGNOSTICS),
+                                           event_callbacks=qos.publisher_events())
+        self._subs = {}
         for part, (kind, endpoint) in zip(_PARTS, ((Imu, topics.TIP_IMU), (WrenchStamped, topics.ROOT_LOADS),
                                                     (JointState, topics.APPLIED_INPUTS))):
-            self.create_subscription(kind, name(endpoint), lambda msg, p=part: self._on_part(p, msg), qos.profile(endpoint))
+            self._subs[part] = self.create_subscription(kind, name(endpoint), lambda msg, p=part: self._on_part(p, msg),
+                                                        qos.profile(endpoint), event_callbacks=qos.subscription_events())
         self.create_service(SetBool, topics.ENABLE.name, self._on_enable)
         self.create_timer(1.0, self.publish_diagnostics)
         self.get_logger().info(f"controller {path}: {self.controller.n_states} states, {1 / self.controller.dt_s:g} Hz, "
@@ -74,6 +83,21 @@ class ControllerNode(Node):
         return response
 
     def _on_part(self, part: str, msg) -> None:
+        """A part woke the executor: keep it, then take what is already waiting on all three."""
+        self._keep(part, msg)
+        for _ in range(MAX_TAKE_PER_WAKE):
+            taken = False
+            for other, sub in self._subs.items():
+                with sub.handle:
+                    item = sub.handle.take_message(sub.msg_type, sub.raw)
+                if item is not None:
+                    taken = True
+                    self._keep(other, item[0])
+            if not taken:
+                break
+
+    def _keep(self, part: str, msg) -> None:
+        """File one part under its stamp; a complete tick is answered (older incomplete ones dropped)."""
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         parts = self._pending.setdefault(stamp_ns, {})
         parts[part] = msg
