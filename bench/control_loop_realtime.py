@@ -174,10 +174,16 @@ def summarize(probe: _Probe, name: str, t_kick: float, duration_s: float) -> dic
         "overruns": final.number("overruns") if final else None,
         "schedule_resyncs": final.number("schedule_resyncs") if final else None,
         "lag_ms_p99_worst": float(max(r.number("lag_ms_p99") for r in windows)) if windows else None,
+        "node_accepted_flap_commands": final.number("accepted_flap_commands") if final else None,
         "controller_commands_sent": last_ctrl.get("commands_sent"),
         "controller_saturated_commands": last_ctrl.get("saturated_commands"),
         "controller_incomplete_ticks_dropped": last_ctrl.get("incomplete_ticks_dropped"),
     }
+
+
+def _f(value, spec: str) -> str:
+    """A number in `spec`, or 'none' (no sample: e.g. no command answered a tick still remembered)."""
+    return "none" if value is None else format(float(value), spec)
 
 
 def markdown(result: dict, meta: dict, fifo: int) -> str:
@@ -188,19 +194,20 @@ def markdown(result: dict, meta: dict, fifo: int) -> str:
         f"(start) / {meta['load_average_end']} (end), {'SCHED_FIFO ' + str(fifo) if fifo else 'SCHED_OTHER'}, "
         f"{meta['cpu_count']} cores.", "",
         "wing_sim_node (real_time_factor 1, 1 kHz) and wing_sim_controller (flutter_lqg_36.npz) in two processes; "
-        f"kick {r['kick_at_s']:.3f} s, then {r['duration_after_kick_s']:g} s.", "",
+        f"kick {_f(r['kick_at_s'], '.3f')} s, then {_f(r['duration_after_kick_s'], 'g')} s.", "",
         "| quantity | value |", "| --- | --- |",
-        f"| tip twist peak after the kick | {r['tip_twist_peak_after_kick_deg']:.4f} deg |",
-        f"| tip twist, largest over the last 5 s | {r['tip_twist_max_last_5s_deg']:.5f} deg |",
-        f"| flap peak | {r['flap_peak_deg']:.3f} deg |",
-        f"| loop latency p50 (median of {r['latency_windows']} 1 s windows) | {r['latency_ms_p50_median']:.3f} ms |",
-        f"| loop latency p99 (median / worst window) | {r['latency_ms_p99_median']:.3f} / {r['latency_ms_p99_worst']:.3f} ms |",
-        f"| loop latency max | {r['latency_ms_max']:.3f} ms |",
-        f"| achieved real-time factor (median) | {r['real_time_factor_median']:.3f} |",
-        f"| pacing lag p99 (worst window), overruns, resyncs | {r['lag_ms_p99_worst']:.3f} ms, {r['overruns']:g}, "
-        f"{r['schedule_resyncs']:g} |",
+        f"| tip twist peak after the kick | {_f(r['tip_twist_peak_after_kick_deg'], '.4f')} deg |",
+        f"| tip twist, largest over the last 5 s | {_f(r['tip_twist_max_last_5s_deg'], '.5f')} deg |",
+        f"| flap peak | {_f(r['flap_peak_deg'], '.3f')} deg |",
+        f"| loop latency p50 (median of {r['latency_windows']} 1 s windows) | {_f(r['latency_ms_p50_median'], '.3f')} ms |",
+        f"| loop latency p99 (median / worst window) | {_f(r['latency_ms_p99_median'], '.3f')} / {_f(r['latency_ms_p99_worst'], '.3f')} ms |",
+        f"| loop latency max | {_f(r['latency_ms_max'], '.3f')} ms |",
+        f"| achieved real-time factor (median) | {_f(r['real_time_factor_median'], '.3f')} |",
+        f"| pacing lag p99 (worst window), overruns, resyncs | {_f(r['lag_ms_p99_worst'], '.3f')} ms, {_f(r['overruns'], 'g')}, "
+        f"{_f(r['schedule_resyncs'], 'g')} |",
         f"| controller: commands sent, saturated, incomplete ticks dropped | {r['controller_commands_sent']}, "
         f"{r['controller_saturated_commands']}, {r['controller_incomplete_ticks_dropped']} |",
+        f"| node: stamped commands accepted | {_f(r['node_accepted_flap_commands'], 'g')} |",
         f"| tip states received (missing ticks) | {r['tip_states_received']} ({r['ticks_missing']}) |", "",
         "Latency: wall time from the node publishing the state of tick k to the arrival of the controller's "
         "command stamped k (the node's `command_latency_ms_*`); the command applies at the first tick the "
