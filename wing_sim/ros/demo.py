@@ -1,5 +1,7 @@
 """wing_sim_demo (`make run`): the node on the default wing with an airspeed schedule that crosses
-the flutter speed, recorded, with a short summary.
+the flutter speed, recorded, with a short summary. `--scenario flutter-suppression` (`make run
+ARGS="--scenario flutter-suppression"`) runs the closed-loop scenario instead
+(wing_sim.ros.suppression_demo: wing_sim_controller in lockstep, LCO, capture, gust-load alleviation).
 
 What runs (a small ROS graph of three processes plus this driver):
 - `wing_sim_node` with config/wing_sim.yaml, real_time_factor 0 (as fast as the machine allows),
@@ -381,12 +383,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="wing_sim_demo", description=" ".join(description.split()), epilog=details,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
+    parser.add_argument("--scenario", choices=("flutter-onset", "flutter-suppression"), default="flutter-onset",
+                        help="flutter-onset: the airspeed ramp through the flutter speed (default); "
+                             "flutter-suppression: the controller in lockstep (LCO, capture, turbulence with/without)")
+    parser.add_argument("--phases", default=None, metavar="OPEN,ON,SETTLE,TURBULENCE",
+                        help="flutter-suppression: simulated seconds of its phases (default 6,8,2,30)")
     parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
     parser.add_argument("--real-time-factor", type=float, default=0.0, help="0 = as fast as possible (default)")
     parser.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     parser.add_argument("--no-record", action="store_true", help="do not run wing_sim_recorder")
     parser.add_argument("--no-rerun", action="store_true", help="do not write the rerun recording")
     args = parser.parse_args(argv)
+    if args.scenario == "flutter-suppression":
+        return _suppression(parser, args)
+    if args.phases is not None:
+        parser.error("--phases: only with --scenario flutter-suppression")
     if not args.duration > 40.0:
         parser.error("--duration must be > 40 s (the ramp ends at 40 s)")
     record = not args.no_record and _available("wing_sim.ros.recorder")
@@ -404,6 +415,29 @@ def main(argv=None) -> int:
     print(f"summary: {out / 'summary.json'}")
     ok = result.get("lco") is not None and all(c in (0, None) for c in result["exit_codes"].values())
     return 0 if ok else 1
+
+
+def _suppression(parser, args) -> int:
+    """`--scenario flutter-suppression` (wing_sim.ros.suppression_demo)."""
+    from wing_sim.ros.suppression_demo import Phases, print_scenario_summary, run_scenario
+
+    try:
+        values = [float(x) for x in args.phases.split(",")] if args.phases else []
+        phases = Phases(*values) if len(values) in (0, 4) else None
+    except ValueError as exc:
+        parser.error(f"--phases: {exc}")
+    if phases is None:
+        parser.error(f"--phases: four durations OPEN,ON,SETTLE,TURBULENCE in s, got {args.phases!r}")
+    record = not args.no_record and _available("wing_sim.ros.recorder")
+    rerun = not args.no_rerun and _available("wing_sim.viz.rerun_stream")
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("CI", "1")
+    out = Path(args.out)
+    result = run_scenario(out, phases, record, rerun, _child_env(), _take_all, _stop)
+    (out / "summary_flutter_suppression.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
+    print_scenario_summary(result)
+    print(f"summary: {out / 'summary_flutter_suppression.json'}")
+    return 0 if all(c in (0, None) for c in result["exit_codes"].values()) else 1
 
 
 if __name__ == "__main__":

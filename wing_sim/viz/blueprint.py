@@ -26,13 +26,16 @@ def _series(name: str, origin: str, window: rrb.VisibleTimeRange | None) -> rrb.
     return rrb.TimeSeriesView(name=name, origin=origin, time_ranges=window)
 
 
-def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi_span_m: float = 16.0) -> rrb.Blueprint:
+def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi_span_m: float = 16.0,
+                   controller: bool = False) -> rrb.Blueprint:
     """Layout of a run: 3D wing | tip, modes, inputs/loads/diagnostics (tabs), on `sim_time`.
 
     window_s: seconds of history the time-series views show before the time cursor (None: all).
     split_modes: bending and torsion amplitudes in two views (else one view of all of eta).
     semi_span_m: the 3D camera looks inboard from ahead of and beyond the tip, a little above the
     wing: the tip twist shows against the undeformed outline even at true scale.
+    controller: a first tab "Controller" (flap command and angle, controller on/off) and a tab
+    "Sensors" (the controller's inputs: tip acceleration, tip angular rates, root bending moment).
     """
     import rerun.blueprint as rrb
 
@@ -65,9 +68,18 @@ def wing_blueprint(window_s: float | None = 10.0, split_modes: bool = True, semi
         _series("Root torsion moment (N m)", paths.ROOT_TORSION, window),
         name="Root loads")
     diagnostics = _series("Diagnostics", paths.DIAGNOSTICS, window)
+    tabs = [modes, inputs, loads, diagnostics]
+    if controller:
+        tabs[:0] = [rrb.Vertical(_series("Flap command and angle (rad)", paths.CONTROL_FLAP, window),
+                                 _series("Controller on (1) / off (0)", paths.CONTROL_ENABLED, window),
+                                 row_shares=[3, 1], name="Controller"),
+                    rrb.Vertical(_series("Tip acceleration z (m/s^2)", paths.SENSOR_TIP_ACCELERATION, window),
+                                 _series("Tip angular rates x, y (rad/s)", paths.SENSOR_TIP_RATES, window),
+                                 _series("Root bending moment (N m)", paths.SENSOR_ROOT_MOMENT, window),
+                                 name="Sensors")]
     right = rrb.Vertical(
         tip,
-        rrb.Tabs(modes, inputs, loads, diagnostics, active_tab=0),
+        rrb.Tabs(*tabs, active_tab=0),
         row_shares=[1, 1])
     return rrb.Blueprint(
         rrb.Horizontal(wing, right, column_shares=[3, 2]),

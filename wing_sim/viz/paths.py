@@ -7,6 +7,8 @@ __all__ = [
     "SIM_TIME", "AIRSPEED_TIMELINE", "WING", "WING_AXIS", "WING_SURFACE", "WING_UNDEFORMED",
     "TIP_DEFLECTION", "TIP_TWIST", "MODES_BENDING", "MODES_TORSION", "MODES_ETA", "AIRSPEED", "FLAPS",
     "ROOT_SHEAR", "ROOT_BENDING", "ROOT_TORSION", "DIAGNOSTICS", "FLUTTER_DAMPING", "FLUTTER_FREQUENCY",
+    "CONTROL_FLAP", "CONTROL_FLAP_COMMAND", "CONTROL_FLAP_ANGLE", "CONTROL_ENABLED", "SENSOR_TIP_ACCELERATION",
+    "SENSOR_TIP_RATES", "SENSOR_ROOT_MOMENT",
 ]
 
 SIM_TIME = "sim_time"
@@ -28,3 +30,11 @@ ROOT_TORSION = "/loads/root_torsion_nm"
 DIAGNOSTICS = "/diagnostics"
 FLUTTER_DAMPING = "/flutter/damping_ratio"
 FLUTTER_FREQUENCY = "/flutter/frequency_rad_s"
+# a closed loop (wing_sim_controller in the loop): its command, the flap it moves, on/off, its sensors
+CONTROL_FLAP = "/control/flap"
+CONTROL_FLAP_COMMAND = "/control/flap/command_rad"
+CONTROL_FLAP_ANGLE = "/control/flap/angle_rad"
+CONTROL_ENABLED = "/control/enabled"
+SENSOR_TIP_ACCELERATION = "/sensors/tip_acceleration_z_mps2"
+SENSOR_TIP_RATES = "/sensors/tip_angular_rate_rad_s"
+SENSOR_ROOT_MOMENT = "/sensors/root_bending_moment_nm"

@@ -333,6 +333,19 @@ class WingStream:
         self._log_shape(float(t_s), geom, v, phi)
         self._tick(float(t_s))
 
+    def log_series(self, entity: str, t_s, values, names: Sequence[str] | None = None) -> None:
+        """A whole recorded time series at once: times t_s (s, on sim_time) and values (n,) or (n, width)
+        at `entity` (one send_columns call); `names` labels the columns of a (n, width) series."""
+        if self._rec is None:
+            return
+        import rerun as rr
+
+        values = np.asarray(values, dtype=float)
+        if names is not None:
+            self._rec.log(entity, rr.SeriesLines(names=list(names)), static=True)
+        self._rec.send_columns(entity, indexes=[rr.TimeColumn(SIM_TIME, duration=np.asarray(t_s, dtype=float))],
+                               columns=rr.Scalars.columns(scalars=values))
+
     def log_diagnostics(self, t_s: float, values: Mapping[str, object]) -> None:
         """Numeric diagnostic values (floats, ints, bools, or strings that parse as numbers) as
         Scalars under /diagnostics/<key>; other values are skipped."""
