@@ -113,7 +113,8 @@ class WingSimNode(Node):
         self._reset_inputs()
         self._model_changed()
 
-        self._pub = {e.name: self.create_publisher(cv.message_class(e.type), e.name, qos.profile(e))
+        self._pub = {e.name: self.create_publisher(cv.message_class(e.type), e.name, qos.profile(e),
+                                                   event_callbacks=qos.publisher_events())
                      for e in topics.PUBLICATIONS if e is not topics.CLOCK}
         self._clock_pub = None
         self._set_clock_publisher(values["publish_clock"])
@@ -126,19 +127,27 @@ class WingSimNode(Node):
              self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
             (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
                                       callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
-        # a controller's stamped commands wake the executor (not polled): lockstep waits on them
-        self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name, self._on_control_surfaces_stamped,
-                                 qos.profile(topics.CONTROL_SURFACES_STAMPED))
+        # a controller's stamped commands wake the executor (not polled: lockstep waits on them) and are
+        # also taken with the polled ones before every tick (a catch-up tick applies the newest one, and
+        # one wake-up is not limited to one of them); both paths count the sequence gaps
+        stamped_gaps = SequenceGaps()
+        stamped = self.create_subscription(
+            JointState, topics.CONTROL_SURFACES_STAMPED.name,
+            lambda msg, info: self._count_gap(stamped_gaps, "dropped_flaps", info, self._on_control_surfaces_stamped, msg),
+            qos.profile(topics.CONTROL_SURFACES_STAMPED), event_callbacks=qos.subscription_events())
+        self._commands.append((stamped, self._on_control_surfaces_stamped, "dropped_flaps", stamped_gaps))
         self._recorders = RecorderProgress()
         self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
-                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS),
+                                 event_callbacks=qos.subscription_events())
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
         self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
         self.create_service(Trigger, topics.TRIGGER_GUST.name, self._on_trigger_gust, qos_profile=service_qos)
         self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
-                                 self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
+                                 self._on_diagnostics, qos.profile(topics.DIAGNOSTICS),
+                                 event_callbacks=qos.subscription_events())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._diag_window = (time.monotonic(), self._sim.state().time_s)
         self.get_logger().info(
@@ -209,7 +218,8 @@ class WingSimNode(Node):
 
     def _set_clock_publisher(self, on: bool) -> None:
         if on and self._clock_pub is None:
-            self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK))
+            self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK),
+                                                    event_callbacks=qos.publisher_events())
         elif not on and self._clock_pub is not None:
             self.destroy_publisher(self._clock_pub)
             self._clock_pub = None
@@ -270,6 +280,13 @@ class WingSimNode(Node):
         a tick period), check and apply them in arrival order (per topic, topics in turn); count the messages lost before each
         (sequence gaps). What is left stays queued for the next call. Returns how many were taken."""
         return take_commands(self._commands, self.counters, limit, TAKE_BUDGET_PERIODS / self._values["rate_hz"])
+
+    def _count_gap(self, gaps: SequenceGaps, dropped: str, info, handler, msg) -> None:
+        """A command the executor took: count the messages lost before it (as take_commands), apply it."""
+        lost = gaps.observe(info.get("publication_sequence_number"))
+        if lost:
+            setattr(self.counters, dropped, getattr(self.counters, dropped) + lost)
+        handler(msg)
 
     def _refuse(self, what: str, kind: str, reason: str) -> None:
         getattr(self.counters, what)[kind] += 1

@@ -14,10 +14,8 @@ def publish_state(pub: dict, st, reading, noise, *, span_m: float, n_bending: in
     wing span (m), the number of bending modes, and the inputs applied at the tick: airspeed (m/s) and
     its rate (m/s^2), flap commands (rad), the tip-velocity kick (m/s) and the gust (m/s)."""
     t = cv.stamp(st.time_s)   # one stamp shared by all state messages of the tick
-    pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
-        t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
-    pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, n_bending))
-    pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, span_m, st.tip_deflection_m, st.tip_twist_rad))
+    # first what a controller answers the tick from (root loads, tip IMU, applied inputs): it computes
+    # while the other three go out (in lockstep the next tick waits for its answer)
     pub[topics.ROOT_LOADS.name].publish(cv.root_loads_msg(t, st.root_shear_n, reading.root_bending_moment_nm,
                                                           st.root_torsion_nm))
     pub[topics.TIP_IMU.name].publish(cv.tip_imu_msg(
@@ -25,3 +23,7 @@ def publish_state(pub: dict, st, reading, noise, *, span_m: float, n_bending: in
         noise.acceleration_mps2 ** 2, noise.angular_rate_rad_s ** 2))
     pub[topics.APPLIED_INPUTS.name].publish(cv.applied_inputs_msg(
         t, airspeed_mps, airspeed_rate_mps2, flap_command_rad, st.flap_rad, st.flap_rate_rad_s, kick_mps, gust_mps))
+    pub[topics.TIP_STATE.name].publish(cv.tip_state_msg(
+        t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps, st.tip_twist_rate_rad_s))
+    pub[topics.MODAL_STATE.name].publish(cv.modal_state_msg(t, st.eta, st.eta_d, n_bending))
+    pub[topics.TIP_POSE.name].publish(cv.tip_pose_msg(t, span_m, st.tip_deflection_m, st.tip_twist_rad))
