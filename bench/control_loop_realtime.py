@@ -9,7 +9,7 @@ real-time factor, overruns, and the controller's commands, saturations and dropp
 
     flock /tmp/wing_sim_heavy.lock .venv/bin/python bench/control_loop_realtime.py [--duration 20] [--fifo 20]
 
---fifo P runs both processes under SCHED_FIFO P (root; chrt). Results: bench/results/control_loop_realtime.json
+--fifo P runs both processes under SCHED_FIFO P (root; chrt), the probe at P - 1. Results: bench/results/control_loop_realtime.json
 and .md (--output).
 """
 from __future__ import annotations
@@ -35,6 +35,7 @@ from std_srvs.srv import SetBool, Trigger
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import RESULTS, machine_info  # noqa: E402
 
+from wing_sim.ros.demo import take_all  # noqa: E402
 from wing_sim_msgs_py import conversions as cv  # noqa: E402
 from wing_sim_msgs_py import qos, topics  # noqa: E402
 
@@ -62,9 +63,11 @@ class _Probe:
         self.node = Node(f"rt_probe_{os.getpid()}")
         self.fq = lambda e: topics.fully_qualified(e, name)
         self.tips, self.inputs, self.diags = [], [], []
-        self.node.create_subscription(JointState, self.fq(topics.TIP_STATE), self.tips.append, qos.profile("recording"))
-        self.node.create_subscription(JointState, self.fq(topics.APPLIED_INPUTS), self.inputs.append,
-                                      qos.profile("recording"))
+        # each callback also takes what is waiting: one executor round per message cannot keep up with 2 kHz
+        take_all(self.node.create_subscription(JointState, self.fq(topics.TIP_STATE), self.tips.append,
+                                               qos.profile("recording")))
+        take_all(self.node.create_subscription(JointState, self.fq(topics.APPLIED_INPUTS), self.inputs.append,
+                                               qos.profile("recording")))
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, self.diags.append,
                                       qos.profile(topics.DIAGNOSTICS))
         self.kick = self.node.create_client(Trigger, self.fq(topics.KICK))
@@ -89,10 +92,13 @@ class _Probe:
 
     def call(self, client, request) -> None:
         future = client.call_async(request)
-        if not self.wait_for(future.done, 10.0) or not future.result().success:
-            raise RuntimeError(f"service call {client.srv_name} failed")
+        if not self.wait_for(future.done, 10.0):
+            raise RuntimeError(f"service call {client.srv_name}: no answer within 10 s")
+        if not future.result().success:
+            raise RuntimeError(f"service call {client.srv_name} refused: {future.result().message}")
 
     def sim_time_s(self) -> float:
+        """The node's simulated time as far as received (s; -1 before the first tip state)."""
         return cv.seconds(self.tips[-1]) if self.tips else -1.0
 
     def close(self) -> None:
@@ -223,6 +229,8 @@ def main() -> int:
     args = parser.parse_args()
     if not args.duration > 5.0:
         parser.error("--duration must be > 5 s (the last 5 s are reported)")
+    if args.fifo:     # the probe too: at a high load it would fall behind 2000 messages/s
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(max(1, args.fifo - 1)))
     meta = machine_info()
     meta["load_average_start"] = [round(x, 2) for x in os.getloadavg()]
     result = run(args.duration, args.controller, args.fifo)

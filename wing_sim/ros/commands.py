@@ -7,7 +7,7 @@ import time
 
 from rclpy.callback_groups import CallbackGroup
 
-__all__ = ["PolledGroup", "MAX_TAKE_PER_CALL", "take_commands"]
+__all__ = ["PolledGroup", "WakingWhen", "MAX_TAKE_PER_CALL", "take_commands"]
 
 MAX_TAKE_PER_CALL = 500     # commands taken at most per take_commands call
 
@@ -21,6 +21,24 @@ class PolledGroup(CallbackGroup):
 
     def beginning_execution(self, entity) -> bool:
         return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+class WakingWhen(CallbackGroup):
+    """Callback group the executor waits on and runs only while `active()` is true; otherwise its
+    subscriptions are left to `take_commands` as PolledGroup's are (one thread: no exclusion needed)."""
+
+    def __init__(self, active):
+        super().__init__()
+        self._active = active
+
+    def can_execute(self, entity) -> bool:
+        return bool(self._active())
+
+    def beginning_execution(self, entity) -> bool:
+        return bool(self._active())
 
     def ending_execution(self, entity) -> None:
         pass

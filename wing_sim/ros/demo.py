@@ -45,7 +45,7 @@ from wing_sim.presets import params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 
-__all__ = ["AirspeedSchedule", "kick_times", "main"]
+__all__ = ["AirspeedSchedule", "kick_times", "take_all", "main"]
 
 
 class AirspeedSchedule:
@@ -105,12 +105,12 @@ class _TailWatch:
         return False
 
 
-def _take_all(subscription) -> None:
+def take_all(subscription) -> None:
     """Make each callback of `subscription` also take every message already waiting (one executor
     pass per message cannot keep up with a free-running node)."""
     callback = subscription.callback
 
-    def take_all(msg):
+    def each(msg):
         callback(msg)
         for _ in range(1000):
             with subscription.handle:
@@ -119,7 +119,7 @@ def _take_all(subscription) -> None:
                 break
             callback(taken[0])
 
-    subscription.callback = take_all
+    subscription.callback = each
 
 
 def _child_env() -> dict:
@@ -198,9 +198,9 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         with lock:
             latest["airspeed"] = a.airspeed_mps
 
-    _take_all(driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording")))
+    take_all(driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording")))
     tail = _TailWatch(driver, fq)
-    _take_all(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
+    take_all(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
     procs: dict[str, subprocess.Popen] = {}
@@ -433,7 +433,7 @@ def _suppression(parser, args) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("CI", "1")
     out = Path(args.out)
-    result = run_scenario(out, phases, record, rerun, _child_env(), _take_all, _stop)
+    result = run_scenario(out, phases, record, rerun, _child_env(), take_all, _stop)
     (out / "summary_flutter_suppression.json").write_text(json.dumps(result, indent=2, default=float) + "\n")
     print_scenario_summary(result)
     print(f"summary: {out / 'summary_flutter_suppression.json'}")

@@ -65,7 +65,7 @@ from wing_sim.realtime.parameters import (
 )
 from wing_sim.realtime.rerun_recording import RerunRecording
 from wing_sim.realtime.timing_log import TimingLog
-from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
+from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, WakingWhen, take_commands
 from wing_sim.ros.parameters import declare_parameters, parameter_values
 from wing_sim.ros.state_messages import publish_state
 from wing_sim_msgs_py import conversions as cv
@@ -127,14 +127,16 @@ class WingSimNode(Node):
              self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
             (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
                                       callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
-        # a controller's stamped commands wake the executor (not polled: lockstep waits on them) and are
-        # also taken with the polled ones before every tick (a catch-up tick applies the newest one, and
-        # one wake-up is not limited to one of them); both paths count the sequence gaps
+        # a controller's stamped commands are taken with the polled ones before every tick (a catch-up
+        # tick applies the newest one); in lockstep they also wake the executor (the wait for the answer
+        # ends on its arrival). Not waited on in real time: a command ready at every wake-up would be
+        # the executor's first pick each time and starve the services. Both paths count sequence gaps.
         stamped_gaps = SequenceGaps()
         stamped = self.create_subscription(
             JointState, topics.CONTROL_SURFACES_STAMPED.name,
             lambda msg, info: self._count_gap(stamped_gaps, "dropped_flaps", info, self._on_control_surfaces_stamped, msg),
-            qos.profile(topics.CONTROL_SURFACES_STAMPED), event_callbacks=qos.subscription_events())
+            qos.profile(topics.CONTROL_SURFACES_STAMPED), event_callbacks=qos.subscription_events(),
+            callback_group=WakingWhen(lambda: self._values["lockstep"]))
         self._commands.append((stamped, self._on_control_surfaces_stamped, "dropped_flaps", stamped_gaps))
         self._recorders = RecorderProgress()
         self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
