@@ -74,7 +74,7 @@ n.create_subscription(JointState, topics.fully_qualified(topics.TIP_STATE),
                       lambda m: latest.__setitem__(0, m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec), 10)
 pause = n.create_client(SetBool, topics.fully_qualified(topics.PAUSE))
 kick = n.create_client(Trigger, topics.fully_qualified(topics.KICK))
-end = time.monotonic() + 60
+end = time.monotonic() + 180   # node and recorder start (numba warm-up) slowly at load 25+
 while not (pause.service_is_ready() and kick.service_is_ready()
            and n.count_subscribers(topics.fully_qualified(topics.TIP_STATE)) >= 2
            and n.count_publishers(topics.fully_qualified(topics.RECORDER_PROGRESS)) >= 1):

@@ -4,7 +4,6 @@ runs) to 1e-9 over 10 s at 36 m/s, where the open loop grows into the 7.9 deg LC
 from __future__ import annotations
 
 import signal
-import time
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +31,15 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
     probe = Probe(context)
     fq = lambda e: topics.fully_qualified(e, NODE_UNDER_TEST)
     try:
-        assert probe.kick.wait_for_service(20.0) and probe.pause.wait_for_service(20.0), node.read_output()
+        assert probe.kick.wait_for_service(120.0) and probe.pause.wait_for_service(120.0), node.read_output()
         assert probe.wait_for(lambda: probe.node.count_subscribers(fq(topics.TIP_IMU)) >= 1
-                              and probe.node.count_publishers(fq(topics.CONTROL_SURFACES_STAMPED)) >= 1, 30.0), \
+                              and probe.node.count_publishers(fq(topics.CONTROL_SURFACES_STAMPED)) >= 1, 120.0), \
             ctrl.read_output()
-        time.sleep(3.0)                                   # let the wing node match the controller's publisher too
         for client, request in ((probe.kick, Trigger.Request()), (probe.pause, SetBool.Request(data=False))):
             future = client.call_async(request)
-            assert probe.wait_for(future.done, 10.0) and future.result().success
+            assert probe.wait_for(future.done, 60.0) and future.result().success
         ticks = int(round(DURATION_S * 1000))
-        assert probe.wait_for(lambda: probe.count("tip") >= ticks, 300.0), (probe.count("tip"), node.read_output())
+        assert probe.wait_for(lambda: probe.count("tip") >= ticks, 500.0), (probe.count("tip"), node.read_output())
         assert probe.wait_for(lambda: probe.count("diag") > 0, 10.0)
         diag = cv.diagnostics_from_msg(probe.received["diag"][-1])[0]
     finally:
@@ -54,6 +52,7 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
     offline = run_closed_loop(Simulator.from_params(), load_controller(str(CONTROLLER)), DURATION_S, 36.0,
                               kicks=((0.0, 0.5),))
     assert diag.number("lockstep_timeouts") == 0, (node.read_output(), ctrl.read_output())
+    assert diag.number("match_wait_gave_up") == 0     # the node waited for the controller to match, not for luck
     assert np.allclose(got[:, 0], offline.time_s[:ticks], rtol=0, atol=1e-9)
     assert np.max(np.abs(got[:, 1] - offline.tip_twist_rad[:ticks])) < 1e-9
     assert np.max(np.abs(got[:, 2] - offline.tip_deflection_m[:ticks])) < 1e-9

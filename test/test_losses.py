@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from wing_sim.bags.losses import SequenceGaps, header_stamp_ns, losses_from_custom_data, stamp_gaps
-from wing_sim.realtime.backpressure import RecorderProgress
+from wing_sim.realtime.backpressure import MatchWait, RecorderProgress
 
 
 def test_sequence_gaps_count_jumps_not_a_late_start_or_a_new_publisher():
@@ -61,3 +61,19 @@ def test_backpressure_window_staleness_and_waiting_recorders():
     assert p.allowed(220, 5.0) is None and p.stale_recorders == 2
     with pytest.raises(ValueError, match="window_ticks"):
         RecorderProgress(window_ticks=0)
+
+
+def test_match_wait_holds_until_matched_or_patience_once_per_situation():
+    w = MatchWait()
+    calls = []
+    matched = lambda: calls.append(1) or len(calls) >= 3     # matches at the third check
+    assert w.ready((1, False), matched, 0.0, 2.0) is False
+    assert w.ready((1, False), matched, 0.1, 2.0) is False
+    assert w.ready((1, False), matched, 0.2, 2.0) is True
+    assert w.ready((1, False), matched, 0.3, 2.0) is True and len(calls) == 3   # settled: not checked again
+    assert w.waited_s == pytest.approx(0.2) and w.gave_up == 0
+    never = lambda: False                                     # a recorder of some topics only
+    assert w.ready((2, False), never, 1.0, 2.0) is False      # a new recorder: wait again
+    assert w.ready((2, False), never, 2.9, 2.0) is False
+    assert w.ready((2, False), never, 3.0, 2.0) is True and w.gave_up == 1
+    assert w.waited_s == pytest.approx(2.0)

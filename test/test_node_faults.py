@@ -57,7 +57,7 @@ def test_commands_while_far_behind_are_all_counted_and_pacing_is_error(context, 
                                     "-p", "diagnostics_rate_hz:=2.0"])
     probe = Probe(context)
     try:
-        assert probe.wait_for(lambda: probe.count("diag") > 0 or node.poll() is not None, 30.0), node.read_output()
+        assert probe.wait_for(lambda: probe.count("diag") > 0 or node.poll() is not None, 120.0), node.read_output()
         assert probe.wait_for(lambda: probe.airspeed.get_subscription_count() > 0, 10.0)
         sent = {"airspeed": 0, "flaps": 0}
         for i in range(200):
@@ -115,7 +115,7 @@ def test_service_bursts_are_all_answered(context, spawn_python, node_cmd):
     node = spawn_python(node_cmd + ["-p", "real_time_factor:=1.0"])
     probe = Probe(context)
     try:
-        assert probe.wait_for(lambda: probe.count("tip") > 10 or node.poll() is not None, 30.0), node.read_output()
+        assert probe.wait_for(lambda: probe.count("tip") > 10 or node.poll() is not None, 120.0), node.read_output()
         fq = lambda e: topics.fully_qualified(e, NODE_UNDER_TEST)
         profile = qos.profile("service")
         probe.reset = probe.node.create_client(Trigger, fq(topics.RESET), qos_profile=profile)
@@ -182,7 +182,7 @@ def test_hostile_wing_set_at_runtime_is_refused_at_once(context, spawn_python, n
     node = spawn_python(node_cmd + ["-p", "real_time_factor:=1.0"])
     probe = Probe(context)
     try:
-        assert probe.wait_for(lambda: probe.count("tip") > 10 or node.poll() is not None, 30.0), node.read_output()
+        assert probe.wait_for(lambda: probe.count("tip") > 10 or node.poll() is not None, 120.0), node.read_output()
         for name, part in (("bomb.yaml", "YAML anchors"), ("big.yaml", "larger than 65536 bytes"),
                            ("intkey.yaml", "5 (line 18): keys must be names"),
                            ("cg.yaml", "cg_aft_of_ea_semichords: 1e+06 puts the centre of gravity")):

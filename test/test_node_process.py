@@ -54,14 +54,14 @@ def test_lco_over_dds_matches_offline_and_decays_below_flutter(context, spawn_py
                                 "-p", f"initial_airspeed:={DECAY_AIRSPEED_MPS}"])
     probe = Probe(context)
     try:
-        assert probe.wait_for(lambda: probe.count("tip") > 0 or node.poll() is not None, 20.0)
+        assert probe.wait_for(lambda: probe.count("tip") > 0 or node.poll() is not None, 120.0)
         assert node.poll() is None, node.read_output()
         assert probe.kick.wait_for_service(10.0)
         # below flutter: a kick decays
         t_kick = latest_time(probe)
         future = probe.kick.call_async(Trigger.Request())
         assert probe.wait_for(future.done, 10.0) and future.result().success
-        assert probe.wait_for(lambda: latest_time(probe) > t_kick + 6.0, 30.0)
+        assert probe.wait_for(lambda: latest_time(probe) > t_kick + 6.0, 120.0)
         t, twist, _ = tip_series(probe, t_kick)
         early, late = twist[t < t_kick + 1.0], twist[(t > t_kick + 5.0) & (t < t_kick + 6.0)]
         assert half_ptp(early) > 1e-3
@@ -99,7 +99,7 @@ def test_signal_ends_the_node_within_one_second(context, spawn_python, node_cmd,
     node = spawn_python(node_cmd)                    # the shipped defaults: real time, 1 kHz
     probe = Probe(context)
     try:
-        assert probe.wait_for(lambda: probe.count("tip") > 50 or node.poll() is not None, 20.0)
+        assert probe.wait_for(lambda: probe.count("tip") > 50 or node.poll() is not None, 120.0)
         assert node.poll() is None, node.read_output()
         start = time.monotonic()
         node.send_signal(signum)

@@ -16,12 +16,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["RecorderProgress", "DEFAULT_WINDOW_TICKS", "DEFAULT_STALE_S"]
+__all__ = ["RecorderProgress", "MatchWait", "DEFAULT_WINDOW_TICKS", "DEFAULT_STALE_S", "DEFAULT_MATCH_PATIENCE_S"]
 
 DEFAULT_WINDOW_TICKS = 500
 """Ticks the node may run ahead of the slowest recorder: half the KEEP_LAST depth of the state
 topics (1000, wing_sim_msgs_py.qos) and a quarter of the recorder's reader depth (2000)."""
 DEFAULT_STALE_S = 1.0
+DEFAULT_MATCH_PATIENCE_S = 2.0
+"""Wall seconds a free-running node waits for its publishers to match a newly heard recorder's
+subscriptions (a recorder of only some topics never matches the others)."""
 
 
 @dataclass
@@ -71,3 +74,36 @@ class RecorderProgress:
         if room == 0:
             self.waits += 1
         return room
+
+
+class MatchWait:
+    """Holds a free-running node until its subscribers have matched its publishers (no ROS: the
+    caller passes the check). A recorder's progress report, or a lockstep controller's command
+    publisher, is seen by the node's readers; that does not mean its writers have matched the
+    recorder's or controller's readers yet (discovery matches the two sides independently), and a
+    message published before that is dropped by DDS where no history holds it. So whenever the
+    situation (`key`: e.g. the number of recorders, lockstep on) changes, the node steps only once
+    `matched()` holds, or after `patience_s` wall seconds (then counted in `gave_up`)."""
+
+    def __init__(self):
+        self._key = None          # the situation last checked
+        self._since_s = 0.0       # wall time it was first seen
+        self._settled = False     # matched (or given up) for _key
+        self.waited_s = 0.0       # longest wait so far (s)
+        self.gave_up = 0
+
+    def ready(self, key, matched, now_s: float, patience_s: float) -> bool:
+        """Whether the node may step: `matched` is a callable (cheap enough to call every loop pass
+        while waiting; not called again once settled for this key)."""
+        if key != self._key:
+            self._key, self._since_s, self._settled = key, float(now_s), False
+        if self._settled:
+            return True
+        waited = float(now_s) - self._since_s
+        if matched():
+            self._settled = True
+        elif waited >= patience_s:
+            self._settled = True
+            self.gave_up += 1
+        self.waited_s = max(self.waited_s, waited)
+        return self._settled

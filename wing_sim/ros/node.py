@@ -42,7 +42,7 @@ from std_srvs.srv import SetBool, Trigger
 from wing_sim.control.sensors import SensorModel
 from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.gust_input import GustInput
-from wing_sim.realtime.backpressure import RecorderProgress
+from wing_sim.realtime.backpressure import DEFAULT_MATCH_PATIENCE_S, MatchWait, RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.command_line import command_line
 from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_finite, status
@@ -132,7 +132,9 @@ class WingSimNode(Node):
         stamped = self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name,
                                            self._on_control_surfaces_stamped, qos.profile(topics.CONTROL_SURFACES_STAMPED))
         self._commands.append((stamped, self._on_control_surfaces_stamped, None, None))
+        self._stamped = stamped
         self._recorders = RecorderProgress()
+        self._match_wait = MatchWait()
         self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
                                  self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
         service_qos = qos.profile("service")
@@ -326,11 +328,26 @@ class WingSimNode(Node):
         self._recorders.report(report.source, written, time.monotonic(), self._ticks)
 
     def _ticks_allowed(self, n: int, now: float) -> int:
-        """At most n ticks; when free running, no more than the recorders' window allows."""
+        """At most n ticks; when free running, none before the recorders' (and a lockstep
+        controller's) subscriptions have matched, and no more than the recorders' window allows."""
         if not self._pacer.free_running:
             return n
+        recorders, lockstep = self._recorders.recorders(now), bool(self._values["lockstep"])
+        patience = max(DEFAULT_MATCH_PATIENCE_S, self._values["lockstep_timeout_s"] if lockstep else 0.0)
+        if not self._match_wait.ready((recorders, lockstep), lambda: self._matched(recorders, lockstep), now, patience):
+            return 0
         room = self._recorders.allowed(self._ticks, now)
         return n if room is None else min(n, room)
+
+    def _matched(self, recorders: int, lockstep: bool) -> bool:
+        """Writer-side matching: every per-tick publisher has a subscription per recorder heard; in
+        lockstep the controller's sensor topics have a subscriber and its command publisher is seen."""
+        per_tick = [self._pub[e.name] for e in topics.PER_TICK_TOPICS if e.name in self._pub]
+        if any(p.get_subscription_count() < recorders for p in per_tick):
+            return False
+        sensors = (topics.TIP_IMU, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
+        return not lockstep or (self._stamped.get_publisher_count() > 0
+                                and all(self._pub[e.name].get_subscription_count() > 0 for e in sensors))
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
@@ -466,6 +483,7 @@ class WingSimNode(Node):
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
             "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
             "stale_recorders": self._recorders.stale_recorders,
+            "match_wait_max_s": round(self._match_wait.waited_s, 3), "match_wait_gave_up": self._match_wait.gave_up,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
