@@ -33,6 +33,7 @@ class GustInput:
         """Back to tick 0: the turbulence restarts from its seed, the gusts stay."""
         self.ticks = 0
         self._generator: TurbulenceGenerator | None = None
+        self.turbulence_mps = 0.0  # the turbulence part of w_g at the current tick (the filter's output), m/s
 
     @property
     def active(self) -> bool:
@@ -51,33 +52,43 @@ class GustInput:
     def _turbulence(self, airspeed_mps: float) -> TurbulenceGenerator | None:
         if self.turbulence is None or not airspeed_mps > 0:
             return None
-        if self._generator is None:
-            self._generator = TurbulenceGenerator(self.turbulence, airspeed_mps, self.dt_s)
-        self._generator.set_airspeed(airspeed_mps)
-        return self._generator
+        generator = self._generator
+        if generator is None:
+            generator = self._generator = TurbulenceGenerator(self.turbulence, airspeed_mps, self.dt_s)
+        elif generator.airspeed_mps != airspeed_mps:
+            generator.set_airspeed(airspeed_mps)
+        return generator
 
     def pair(self, airspeed_mps: float, external_mps: float = 0.0) -> tuple[float, float]:
         """(w_g at the current tick, at the next one) in m/s for a tick at airspeed U; advances one tick."""
-        t0 = self.ticks * self.dt_s
         w0 = w1 = float(external_mps)
         if self.gusts:
+            t0 = self.ticks * self.dt_s
             d0, d1 = self._discrete(np.array([t0, t0 + self.dt_s]), airspeed_mps)
             w0, w1 = w0 + float(d0), w1 + float(d1)
-        generator = self._turbulence(airspeed_mps)
-        if generator is not None:
-            w0 += generator.value
-            w1 += generator.advance()
+        if self.turbulence is not None:
+            generator = self._turbulence(airspeed_mps)
+            if generator is not None:
+                w0 += generator.value
+                turbulence = self.turbulence_mps = generator.advance()
+                w1 += turbulence
+            else:
+                self.turbulence_mps = 0.0
         self.ticks += 1
         return w0, w1
 
     def series(self, n_ticks: int, airspeed_mps: float) -> np.ndarray:
         """w_g (m/s) at the current tick and the n_ticks after it (n_ticks + 1 values) at a constant
-        airspeed; advances n_ticks. The same numbers as n_ticks `pair` calls."""
+        airspeed; advances n_ticks. The same numbers as n_ticks `pair` calls. Its turbulence part is
+        kept in `turbulence_series` (n_ticks + 1 values, m/s)."""
         t = (self.ticks + np.arange(n_ticks + 1)) * self.dt_s
         w = self._discrete(t, airspeed_mps)
         generator = self._turbulence(airspeed_mps)
+        self.turbulence_series = np.zeros(n_ticks + 1)  # its turbulence part, m/s
         if generator is not None:
-            w[0] += generator.value
-            w[1:] += generator.block(n_ticks)
+            self.turbulence_series[0] = generator.value
+            self.turbulence_series[1:] = generator.block(n_ticks)
+            w += self.turbulence_series
+        self.turbulence_mps = float(self.turbulence_series[-1])
         self.ticks += n_ticks
         return w
