@@ -2,34 +2,18 @@
 grid), the LCO analysis with the definitions of `wing-sim simulate --json`, and gust-response figures."""
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from wing_sim.bags.reading import find_topic, read_messages
+from wing_sim.dynamics.history import TimeHistory
 from wing_sim_msgs_py import topics
 
-__all__ = ["TipHistory", "tip_history", "analyze_lco", "gust_response"]
+__all__ = ["tip_history", "analyze_lco", "gust_response"]
 
 
-@dataclass(frozen=True)
-class TipHistory:
-    """Tip state samples of a recorded run, by header stamp (simulated time, s): deflection (m),
-    twist (rad) and their rates; `resampled` says whether gaps were filled by linear interpolation
-    onto the median step (the LCO analysis needs uniform samples)."""
-
-    topic: str
-    time_s: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    tip_deflection_rate_mps: np.ndarray
-    tip_twist_rate_rad_s: np.ndarray
-    resampled: bool = False
-    missing_samples: int = 0
-
-
-def tip_history(bag, topic: str | None = None, uniform: bool = False) -> TipHistory:
-    """The ~/tip_state samples of a bag (the last run if the stamps restart, e.g. after ~/reset).
+def tip_history(bag, topic: str | None = None, uniform: bool = False) -> TimeHistory:
+    """The ~/tip_state samples of a bag (the last run if the stamps restart, e.g. after ~/reset), by
+    header stamp (simulated time, s), as a TimeHistory with the tip columns only and `source` the topic.
 
     uniform: resample onto a uniform grid (median step) when samples are missing.
     """
@@ -57,7 +41,7 @@ def tip_history(bag, topic: str | None = None, uniform: bool = False) -> TipHist
             grid = data[0, 0] + dt * np.arange(n)
             data = np.column_stack([grid] + [np.interp(grid, data[:, 0], data[:, j]) for j in range(1, 5)])
             resampled = True
-    return TipHistory(topic, *data.T, resampled=resampled, missing_samples=max(missing, 0))
+    return TimeHistory(*data.T, source=topic, resampled=resampled, missing_samples=max(missing, 0))
 
 
 def _model_valid(bag) -> bool:
@@ -93,24 +77,24 @@ def analyze_lco(bag, topic: str | None = None, window_fraction: float = 0.25, in
         from wing_sim.bags.losses import stamp_gaps
 
         gaps = stamp_gaps(tip_history(bag, topic).time_s)
-        raise ValueError(f"bag: {hist.topic} lacks {hist.missing_samples} samples in {gaps.gaps} gaps (longest "
+        raise ValueError(f"bag: {hist.source} lacks {hist.missing_samples} samples in {gaps.gaps} gaps (longest "
                          f"{gaps.longest_s * 1e3:.0f} ms); --interpolate fills them by linear interpolation")
     if hist.time_s.size < 16:
-        raise ValueError(f"bag: {hist.topic} has {hist.time_s.size} samples; the LCO analysis needs >= 16")
+        raise ValueError(f"bag: {hist.source} has {hist.time_s.size} samples; the LCO analysis needs >= 16")
     valid = _model_valid(bag)
     result = lco_summary(hist.time_s, hist.tip_deflection_m, hist.tip_twist_rad, valid, window_fraction)
     win = final_window(hist.time_s, window_fraction, 10.0)
     spec_d = spectrum(hist.time_s[win], hist.tip_deflection_m[win])
     spec_t = spectrum(hist.time_s[win], hist.tip_twist_rad[win])
     result["gust_response"] = gust_response(bag, hist)
-    result.update({"final_time_s": float(hist.time_s[-1]), "topic": hist.topic, "samples": int(hist.time_s.size),
+    result.update({"final_time_s": float(hist.time_s[-1]), "topic": hist.source, "samples": int(hist.time_s.size),
                    "resampled": hist.resampled, "missing_samples": hist.missing_samples, "valid": valid,
                    "spectrum": {"frequency_hz": spec_d.frequency_hz, "tip_deflection_m": spec_d.amplitude,
                                 "tip_twist_rad": spec_t.amplitude}})
     return result
 
 
-def gust_response(bag, hist: TipHistory) -> dict:
+def gust_response(bag, hist: TimeHistory) -> dict:
     """Gust-response figures of a recorded run over its whole (last) record: peaks {max, t_max_s, min,
     t_min_s} and RMS of tip deflection (m), tip twist (rad) and root bending moment (N m, ~/root_loads),
     and of the applied vertical gust velocity (m/s, ~/applied_inputs' gust_velocity; None when absent)."""

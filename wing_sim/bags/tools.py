@@ -8,7 +8,7 @@ that wing_sim_msgs_py.conversions imports).
 """
 from __future__ import annotations
 
-from wing_sim.bags.analysis import TipHistory, analyze_lco, gust_response, tip_history
+from wing_sim.bags.analysis import analyze_lco, gust_response, tip_history
 from wing_sim.bags.reading import (
     BagSummary,
     TopicSummary,
@@ -24,6 +24,6 @@ from wing_sim.bags.tables import plain_rows, topic_table, write_csv
 
 __all__ = [
     "TopicSummary", "BagSummary", "summarize", "endpoint_for", "read_messages", "topic_table",
-    "write_csv", "TipHistory", "tip_history", "analyze_lco", "to_rrd", "RecoveryReport", "recover_bag",
+    "write_csv", "tip_history", "analyze_lco", "to_rrd", "RecoveryReport", "recover_bag",
     "bag_custom_data", "find_topic", "plain_rows", "gust_response",
 ]

@@ -15,73 +15,17 @@ A run stops early (valid = False, with the reason) when the state leaves the val
 """
 from __future__ import annotations
 
-import csv
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.dynamics.history import TimeHistory
 from wing_sim.dynamics.simulator import Simulator, ValidityLimits
 
 __all__ = ["TimeHistory", "simulate"]
-
-
-@dataclass
-class TimeHistory:
-    """A sampled run (SI units). Arrays have one row per sample; `info` records how it was made."""
-
-    time_s: np.ndarray
-    eta: np.ndarray
-    eta_d: np.ndarray
-    x_a: np.ndarray
-    airspeed_mps: np.ndarray
-    flap_rad: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    tip_deflection_rate_mps: np.ndarray
-    tip_twist_rate_rad_s: np.ndarray
-    mode_names: tuple[str, ...]
-    valid: bool = True
-    reason: str = ""
-    info: dict = field(default_factory=dict)
-    gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
-    root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, gust velocity and root bending moment (when
-        recorded), flaps, modal amplitudes and rates, each name ending in its unit as in `wing-sim bag csv`
-        (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
-        cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
-                "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
-                "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
-        for name in ("gust_mps", "root_bending_moment_nm"):
-            if getattr(self, name) is not None:
-                cols["gust_velocity_mps" if name == "gust_mps" else name] = getattr(self, name)
-        for f in range(self.flap_rad.shape[1]):
-            cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
-        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
-        return cols
-
-    def save(self, path: str) -> None:
-        """Write .csv (columns above, with a header) or .npz (columns plus x_a and info)."""
-        cols = self.columns()
-        if str(path).endswith(".npz"):
-            np.savez_compressed(path, x_a=self.x_a, mode_names=np.array(self.mode_names), valid=self.valid,
-                                reason=self.reason, info=np.array(repr(self.info)), **cols)
-        elif str(path).endswith(".csv"):
-            with open(path, "w", newline="") as fh:
-                writer = csv.writer(fh)
-                writer.writerow(cols)
-                writer.writerows(np.column_stack(list(cols.values())).tolist())
-        else:
-            raise ValueError(f"output: expected a .csv or .npz file name, got {path!r}")
 
 
 def _constant(value) -> Callable[[float], object]:

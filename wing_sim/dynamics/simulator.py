@@ -46,7 +46,9 @@ class ValidityLimits:
 
 @dataclass(frozen=True)
 class SimState:
-    """Snapshot of the simulator (copies; SI units). eta = [q (m), p (rad)], eta_d their rates."""
+    """Snapshot of the simulator at one tick (copies; SI units). eta = [q (m), p (rad)], eta_d their
+    rates. A run's samples are one `dynamics.history.TimeHistory`; the plain form of one ~/tip_state
+    message is `wing_sim_msgs_py.conversions.TipState` (the contract's per-message type)."""
 
     time_s: float
     ticks: int
