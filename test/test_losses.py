@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import pytest
 
-from wing_sim.bags.losses import SequenceGaps, header_stamp_ns, losses_from_custom_data, stamp_gaps
+from wing_sim.bags.losses import SequenceLosses, header_stamp_ns, losses_from_custom_data, stamp_gaps
 from wing_sim.realtime.backpressure import RecorderProgress
+from wing_sim.realtime.sequence import SequenceGaps
 
 
 def test_sequence_gaps_count_jumps_not_a_late_start_or_a_new_publisher():
-    g = SequenceGaps()
+    g = SequenceLosses()
     for seq in (5, 6, 7, 10, 11, 15):          # joined at 5; 8, 9 and 12..14 lost
         g.add("/a", seq)
     assert g.topics["/a"].lost == 5 and g.topics["/a"].received == 6
@@ -17,6 +18,23 @@ def test_sequence_gaps_count_jumps_not_a_late_start_or_a_new_publisher():
     assert g.topics["/a"].lost == 6 and g.topics["/a"].restarts == 1
     g.add("/b", None)                           # no sequence numbers: received only
     assert g.lost_by_topic() == {"/a": 6, "/b": 0} and g.total_lost == 6
+
+
+def test_one_counter_two_policies_the_node_counts_what_came_before_the_first_sample():
+    """The same numbers: the recorder's losses are the gaps after the first sample (4), the node's
+    dropped commands also the 4 numbers before it (every published command accounted for)."""
+    g = SequenceGaps()
+    unseen = sum(g.observe(n) for n in (5, 6, 7, 10, 11, 15))
+    assert (g.lost, g.before_first, unseen, g.received) == (5, 4, 9, 6)
+
+
+def test_interleaved_publishers_are_not_counted_as_losses():
+    """Two publishers on one topic (e.g. /diagnostics from the node and the controller), numbers
+    interleaved without gaps: no loss, one new publisher; a real gap in one of them is counted."""
+    g = SequenceGaps()
+    for n in (1, 1, 2, 2, 3, 3, 4, 6, 5):      # writer A 1..4, 6 (5 lost); writer B 1..3, 5 (4 lost)
+        g.observe(n)
+    assert (g.lost, g.restarts, g.before_first) == (2, 1, 0)
 
 
 def test_stamp_gaps():

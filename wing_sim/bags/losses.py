@@ -5,8 +5,9 @@ Two independent witnesses of a lost message:
 - the rmw publication sequence number that rclpy hands a raw subscription callback in its
   MessageInfo (`publication_sequence_number`: 1, 2, 3, ... per publisher, Fast DDS on Jazzy): a jump
   from n to n + k + 1 means k messages of that publisher never reached the recorder (overwritten in a
-  KEEP_LAST history, refused by a full reader, lost in transport). `SequenceGaps` counts them per
-  topic while recording; the recorder writes the counts into the bag's custom_data.
+  KEEP_LAST history, refused by a full reader, lost in transport). `SequenceLosses` counts them per
+  topic while recording (the one counter, `wing_sim.realtime.sequence.SequenceGaps`, per topic);
+  the recorder writes the counts into the bag's custom_data.
 - the header stamps (simulated time): every state message of tick k carries k / rate_hz, so a stamp
   step longer than the run's regular step is a gap (`stamp_gaps`). This is what `wing-sim bag info`
   and `bag analyze` check in any bag, also one written by another recorder.
@@ -17,11 +18,13 @@ rosgraph_msgs/Clock begins with a builtin_interfaces/Time), so neither needs a d
 from __future__ import annotations
 
 import struct
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SequenceGaps", "TopicLosses", "header_stamp_ns", "StampGaps", "stamp_gaps", "bag_stamp_gaps",
+from wing_sim.realtime.sequence import SequenceGaps
+
+__all__ = ["SequenceLosses", "header_stamp_ns", "StampGaps", "stamp_gaps", "bag_stamp_gaps",
            "LOSS_KEY_PREFIX", "losses_from_custom_data"]
 
 LOSS_KEY_PREFIX = "wing_sim.lost_messages."
@@ -40,52 +43,33 @@ def header_stamp_ns(cdr: bytes) -> int | None:
     return sec * 1_000_000_000 + nanosec
 
 
-@dataclass
-class TopicLosses:
-    """One topic's intake: messages received, messages lost before the recorder took them (sequence
-    gaps), sequence restarts (a new publisher, e.g. a restarted node: not counted as losses)."""
+class SequenceLosses:
+    """Per-topic publication-sequence gaps of a recording (`realtime.sequence.SequenceGaps` per topic).
 
-    received: int = 0
-    lost: int = 0
-    restarts: int = 0
-    last_sequence: int | None = None
-
-
-@dataclass
-class SequenceGaps:
-    """Per-topic counting of publication sequence gaps (see the module docstring).
-
-    `add(topic, sequence)` for every message taken, in the order taken. Messages published before the
-    first one seen (the recorder joined late) are not losses; neither is a sequence that goes back
-    (a second publisher or a restart: counted in `restarts`, tracking starts again). A topic with no
-    sequence numbers (None: an rmw that does not give them) is counted as received only.
+    `add(topic, sequence)` for every message taken, in the order taken. Only `lost` numbers count:
+    messages published before the first one seen of a publisher (the recorder joined late) are not
+    missing from the recording, and a new or restarted publisher is counted in `restarts`. A topic
+    with no sequence numbers (None: an rmw that does not give them) is counted as received only.
     """
 
-    topics: dict = field(default_factory=dict)
+    def __init__(self):
+        self.topics: dict[str, SequenceGaps] = {}
 
     def add(self, topic: str, sequence: int | None) -> int:
         """Count one message; returns how many were lost just before it."""
-        entry = self.topics.get(topic)
-        if entry is None:
-            entry = self.topics[topic] = TopicLosses()
-        entry.received += 1
-        lost = 0
-        if sequence is not None and sequence > 0:
-            last = entry.last_sequence
-            if last is not None and sequence > last + 1:
-                lost = sequence - last - 1
-                entry.lost += lost
-            elif last is not None and sequence <= last:
-                entry.restarts += 1
-            entry.last_sequence = sequence
-        return lost
+        gaps = self.topics.get(topic)
+        if gaps is None:
+            gaps = self.topics[topic] = SequenceGaps()
+        lost = gaps.lost
+        gaps.observe(sequence)
+        return gaps.lost - lost
 
     @property
     def total_lost(self) -> int:
-        return sum(e.lost for e in self.topics.values())
+        return sum(g.lost for g in self.topics.values())
 
     def lost_by_topic(self) -> dict[str, int]:
-        return {name: e.lost for name, e in self.topics.items()}
+        return {name: g.lost for name, g in self.topics.items()}
 
 
 def losses_from_custom_data(custom_data: dict) -> dict[str, int] | None:

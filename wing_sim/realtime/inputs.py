@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["check_airspeed", "check_flaps", "check_gust", "slew", "InputCounters", "SequenceGaps", "MAX_GUST_MPS"]
+__all__ = ["check_airspeed", "check_flaps", "check_gust", "slew", "InputCounters", "MAX_GUST_MPS"]
 
 MAX_GUST_MPS = 50.0  # |w_g| accepted on ~/gust, m/s (CS-25's largest design gust is 17 m/s EAS)
 
@@ -99,40 +99,3 @@ class InputCounters:
         out.update({f"rejected_gust_{k}": v for k, v in self.gust.items()})
         out.update({"accepted_gust_commands": self.accepted_gust, "dropped_gust_commands": self.dropped_gust})
         return out
-
-
-class SequenceGaps:
-    """Counts messages lost between publishers and this reader from the publishers' sequence numbers
-    (each DDS writer numbers its samples 1, 2, 3, ...; rclpy's MessageInfo gives the number but not
-    the writer). A sample whose number continues a known writer's run is matched to it; otherwise to
-    the writer with the highest number below it (the gap is counted as lost), else it starts a new
-    writer (numbers 1..n-1 before it were lost: published before the reader matched, or dropped).
-    With one publisher per topic the count is exact; with several it is exact as long as their
-    numbers do not interleave across a gap. At most `max_writers` writers are remembered."""
-
-    def __init__(self, max_writers: int = 64):
-        self._last: dict[int, int] = {}        # writer slot -> last sequence number
-        self._next_slot = 0
-        self.max_writers = int(max_writers)
-
-    def observe(self, sequence_number) -> int:
-        """Record one received sample; returns how many samples were lost just before it (0 when
-        the rmw gives no sequence number)."""
-        if not sequence_number or sequence_number < 0:
-            return 0
-        n = int(sequence_number)
-        best, best_last = None, -1
-        for slot, last in self._last.items():
-            if last + 1 == n:
-                best, best_last = slot, last
-                break
-            if best_last < last < n:
-                best, best_last = slot, last
-        if best is None:
-            if len(self._last) >= self.max_writers:
-                self._last.pop(next(iter(self._last)))
-            best, best_last = self._next_slot, 0
-            self._next_slot += 1
-        self._last.pop(best, None)
-        self._last[best] = n                   # re-inserted: dict order is least recently used first
-        return n - best_last - 1

@@ -28,10 +28,11 @@ class PolledGroup(CallbackGroup):
 
 def take_commands(commands, counters, limit: int, budget_s: float) -> int:
     """Take the queued messages of `commands` ((subscription, handler, name of the counters' dropped
-    counter, SequenceGaps) each): at most `limit`, and for at most `budget_s` s once one is taken;
-    check and apply them in arrival order (per topic, topics in turn: no topic starves the other); add
-    the messages lost before each (sequence gaps) to `counters`. What is left stays queued for the
-    next call. Returns how many were taken."""
+    counter, realtime.sequence.SequenceGaps) each): at most `limit`, and for at most `budget_s` s once
+    one is taken; check and apply them in arrival order (per topic, topics in turn: no topic starves
+    the other); add the numbers unseen before each (lost, and published before the first one taken:
+    the node's accounting, realtime.sequence) to `counters`. What is left stays queued for the next
+    call. Returns how many were taken."""
     taken = 0
     deadline = time.perf_counter() + budget_s
     pending = list(commands)

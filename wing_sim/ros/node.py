@@ -46,7 +46,7 @@ from wing_sim.realtime.backpressure import RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.command_line import command_line
 from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_finite, status
-from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
+from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.instance import NodeInstance
 from wing_sim.realtime.lockstep import Lockstep
 from wing_sim.realtime.pacing import Pacer, RingStats, set_realtime_priority, set_thread_priority
@@ -64,6 +64,7 @@ from wing_sim.realtime.parameters import (
     validate_parameters,
 )
 from wing_sim.realtime.rerun_recording import RerunRecording
+from wing_sim.realtime.sequence import SequenceGaps
 from wing_sim.realtime.timing_log import TimingLog
 from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
 from wing_sim.ros.parameters import declare_parameters, parameter_values

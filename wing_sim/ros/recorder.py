@@ -12,7 +12,7 @@ Data path and its bounds:
   subscription already holds (`take_message` until empty) instead of one per executor pass: the
   executor's per-message cost, not the file, limited the intake before (docs/recording.md);
 - losses upstream of the queue (in DDS) are counted per topic from the publication sequence numbers
-  of the message info (wing_sim.bags.losses.SequenceGaps) and written to custom_data
+  of the message info (wing_sim.bags.losses.SequenceLosses) and written to custom_data
   (`wing_sim.lost_messages.<topic>`, total `wing_sim.lost_messages`) and the exit line;
 - progress: every 20 ms the recorder publishes on the wing node's ~/recorder_progress the simulated
   time up to which every per-tick topic it records is written to the bag; a node running as fast as
@@ -45,7 +45,7 @@ from datetime import datetime
 from pathlib import Path
 
 from wing_sim import package_version
-from wing_sim.bags.losses import LOSS_KEY_PREFIX, SequenceGaps, header_stamp_ns
+from wing_sim.bags.losses import LOSS_KEY_PREFIX, SequenceLosses, header_stamp_ns
 from wing_sim.realtime.parameters import RECORDED_PARAMETERS
 from wing_sim_msgs_py import topics
 
@@ -462,7 +462,7 @@ class _ProgressReporter:
 class _Counts:
     received: int = 0              # messages taken by the subscriptions so far
     at_stop: int | None = None     # ... when SIGINT/SIGTERM (or the duration) ended the recording
-    gaps: SequenceGaps = field(default_factory=SequenceGaps)   # losses upstream, per topic
+    gaps: SequenceLosses = field(default_factory=SequenceLosses)   # losses upstream, per topic
 
 
 _MAX_TAKE_PER_CALLBACK = 1000      # messages one callback takes before the executor serves the others
