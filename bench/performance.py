@@ -11,12 +11,15 @@
 - sweep throughput: a 24-point airspeed sweep of 60 s simulations on 1 and 2 dask workers (bench/study_scaling.py
   measures the runner itself).
 
-Writes bench/results/performance.json and .md; `--compare FILE` prints this run against an earlier one.
+Writes bench/results/performance.json and .md; `--compare FILE` prints this run against an earlier one and
+writes it to <name>_compare.md; `--steps-only` measures only the per-tick rows (performance_steps.json).
 Run: .venv/bin/python bench/performance.py   (about 5 min on 2 cores; --quick for a shorter run)
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import statistics
@@ -216,22 +219,37 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer ticks, shorter sweep (a smoke run)")
     parser.add_argument("--compare", type=Path, help="an earlier results JSON to compare against")
+    parser.add_argument("--steps-only", action="store_true",
+                        help="only the per-tick rows (the ones --compare compares); writes performance_steps.json")
     args = parser.parse_args()
-    earlier = args.compare.read_text() if args.compare and args.compare.exists() else None
+    if args.compare and not args.compare.is_file():
+        parser.error(f"--compare: {args.compare} is not a file")
+    earlier = args.compare.read_text() if args.compare else None
     ticks, baseline_s = (2000, 0.5) if args.quick else (20000, 2.0)
     offline_s = 10.0 if args.quick else 60.0
-    data = {"steps": [step_costs(c, ticks, baseline_s, offline_s) for c in CONFIGS], "startup": startup_costs(),
-            "flutter": flutter_cost()}
-    data["sweep"] = sweep_throughput(24 if not args.quick else 4, 60.0 if not args.quick else 5.0)
-    name = "performance_quick" if args.quick else "performance"
+    data = {"steps": [step_costs(c, ticks, baseline_s, offline_s) for c in CONFIGS]}
+    if not args.steps_only:
+        data.update(startup=startup_costs(), flutter=flutter_cost(),
+                    sweep=sweep_throughput(24 if not args.quick else 4, 60.0 if not args.quick else 5.0))
+    name = "performance_quick" if args.quick else "performance_steps" if args.steps_only else "performance"
     path = write_result(name, data)
-    (RESULTS / f"{name}.md").write_text(markdown(data))
-    print(markdown(data))
+    if not args.steps_only:
+        (RESULTS / f"{name}.md").write_text(markdown(data))
+        print(markdown(data))
     print(f"written {path}")
     if earlier:
         tmp = Path(tempfile.mkstemp(suffix=".json")[1])
         tmp.write_text(earlier)
-        compare(data, tmp)
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            compare(data, tmp)
+        print(out.getvalue(), end="")
+        before = json.loads(earlier).get("machine", {})
+        now = json.loads(path.read_text())["machine"]
+        head = (f"# {name} against {args.compare}\n\nnow: commit {now.get('git_commit')}, {now['date_utc']}, load "
+                f"{', '.join(f'{x:.2f}' for x in now['load_average'])}; before: commit {before.get('git_commit')}, "
+                f"{before.get('date_utc')}, load {before.get('load_average')}. us per 1 ms tick, best of 3.\n\n")
+        (RESULTS / f"{name}_compare.md").write_text(head + out.getvalue())
     return 0
 
 
