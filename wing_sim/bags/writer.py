@@ -146,6 +146,47 @@ class BagFile:
         self._writer.write(self.connection(topic, msgtype), int(t_ns), data)
         self.counts[topic] += 1
 
+    def write_ticks(self, streams: list, stamps_ns: np.ndarray) -> None:
+        """Write N ticks of fixed-size messages, interleaved tick by tick: streams [(topic, msgtype,
+        (N, size) uint8 CDR messages)], bag times stamps_ns (N,). The MCAP message records of the
+        whole block are built with numpy and appended to rosbags' open chunk with its index entries
+        and counts (what rosbags' MCAP writer does per message); other storages: message by message."""
+        storage, n = getattr(self._writer, "storage", None), len(stamps_ns)
+        chunk = getattr(storage, "chunk", None)
+        if n == 0 or not all(hasattr(x, a) for x, a in ((storage, "channel_stats"), (chunk, "bio"), (chunk, "msgs"))):
+            for i, t_ns in enumerate(np.asarray(stamps_ns).tolist()):
+                for topic, msgtype, data in streams:
+                    self.write_bytes(topic, msgtype, t_ns, data[i].tobytes())
+            return
+        ts = np.asarray(stamps_ns, dtype=np.int64)
+        header = 1 + 8 + 2 + 4 + 8 + 8            # opcode, record length, channel id, sequence, log and publish time
+        sizes = [header + data.shape[1] for _, _, data in streams]
+        row = np.empty((n, sum(sizes)), dtype=np.uint8)
+        base, col = chunk.bio.tell(), 0
+        for (topic, msgtype, data), size in zip(streams, sizes):
+            conn = self.connection(topic, msgtype)
+            row[:, col] = 0x05
+            row[:, col + 1:col + 9].view("<u8")[:, 0] = size - 9
+            row[:, col + 9:col + 11].view("<u2")[:, 0] = conn.id
+            row[:, col + 11:col + 15] = 0
+            row[:, col + 15:col + 23].view("<i8")[:, 0] = ts
+            row[:, col + 23:col + 31].view("<i8")[:, 0] = ts
+            row[:, col + header:col + size] = data
+            chunk.msgs[conn.id].extend(zip(ts.tolist(), (base + col + row.shape[1] * np.arange(n)).tolist()))
+            storage.channel_stats[conn.id] += n
+            self._writer.counts[conn.id] += n
+            self.counts[topic] += n
+            col += size
+        chunk.bio.write(row.tobytes())
+        first, last = int(ts.min()), int(ts.max())
+        for owner in (storage, chunk):
+            owner.message_start_time = min(first, owner.message_start_time)
+            owner.message_end_time = max(last, owner.message_end_time)
+        self._writer.min_timestamp = min(first, self._writer.min_timestamp)
+        self._writer.max_timestamp = max(last, self._writer.max_timestamp)
+        if chunk.bio.tell() > 2**20:
+            storage.close_chunk()
+
     def close(self, custom_data: dict | None = None) -> dict[str, int]:
         for key, value in (custom_data or {}).items():
             self._writer.set_custom_data(str(key), str(value))
@@ -158,12 +199,16 @@ class RunInputs:
     """What a run applies, as functions of simulated time t (s) at the start of each tick: airspeed
     given to the model (m/s), flap commands (rad, one per flap, or None), kick instants (s) with the
     tip-velocity impulse (m/s) of each, and the vertical gust (a GustInput of 1-cos gusts and seeded
-    turbulence on the run's clock, as the node's, or None)."""
+    turbulence on the run's clock, as the node's, or None). steady: airspeed and flap command are
+    constant over the run, so the stretches between kicks, shape and diagnostics ticks are stepped in
+    compiled calls (Simulator.record / record_gust: the same arithmetic as tick-by-tick steps) while
+    the servos rest on their command."""
 
     airspeed_mps: Callable[[float], float]
     flap_command_rad: Callable[[float], Sequence[float] | None] = lambda t: None
     kicks: tuple = ()
     gust: GustInput | None = None
+    steady: bool = False
 
 
 def _diagnostic_values(sim, st, airspeed: float, flutter: float, divergence: float) -> tuple[int, str, dict]:
@@ -210,11 +255,23 @@ class _Block:
         self.extras: dict[int, list] = {}
 
     def add(self, st, airspeed, rate, command, kick, gust) -> None:
+        """One tick from its SimState."""
         self.rows.append((st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
                           st.tip_twist_rate_rad_s, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm,
                           airspeed, rate, kick, gust))
         self.eta.append(st.eta), self.eta_d.append(st.eta_d), self.command.append(command)
         self.flap.append(st.flap_rad), self.flap_rate.append(st.flap_rate_rad_s)
+
+    def add_recorded(self, sim, first_tick: int, rows: np.ndarray, airspeed, command, kick, gust) -> None:
+        """Ticks first_tick + 1.. from recorded states (rows of n_states), the outputs by the Simulator's
+        own tip/root_loads (as SimState has them); servos at rest, airspeed rate 0; kick on the first."""
+        n, dt = sim.model.structure.basis.n_modes, sim.dt_s
+        flap, flap_rate = sim.actuator.beta.copy(), sim.actuator.beta_t.copy()
+        for j, x in enumerate(rows):
+            self.rows.append(((first_tick + j + 1) * dt, *sim.tip(x), *sim.root_loads(x), airspeed, 0.0,
+                              kick if j == 0 else 0.0, gust[j]))
+            self.eta.append(x[:n]), self.eta_d.append(x[n:2 * n]), self.command.append(command)
+            self.flap.append(flap), self.flap_rate.append(flap_rate)
 
     def extra(self, topic: str, msgtype: str, data: bytes) -> None:
         """A message written after the current tick's state messages."""
@@ -233,13 +290,13 @@ class _Block:
                       c["airspeed"], c["rate"], np.array(self.command), np.array(self.flap), np.array(self.flap_rate),
                       c["kick"], c["gust"])}
         ns = cdr.stamps_ns(c["time_s"])
-        streams = [(names[e], e.type, templates[e].messages(values[e], ns)) for e in STATE_TOPICS]
-        write = bag.write_bytes
-        for i, t_ns in enumerate(ns.tolist()):
-            for topic, msgtype, data in streams:
-                write(topic, msgtype, t_ns, data[i])
+        streams = [(names[e], e.type, templates[e].fill(values[e], ns)) for e in STATE_TOPICS]
+        start = 0
+        for i in sorted({*self.extras, len(ns) - 1}):      # ticks up to each one with extra messages
+            bag.write_ticks([(topic, msgtype, data[start:i + 1]) for topic, msgtype, data in streams], ns[start:i + 1])
             for topic, msgtype, data in self.extras.get(i, ()):
-                write(topic, msgtype, t_ns, data)
+                bag.write_bytes(topic, msgtype, int(ns[i]), data)
+            start = i + 1
         tip = np.column_stack([c["time_s"], c["v"], c["phi"], c["v_d"], c["phi_d"]])
         self.__init__()
         return tip
@@ -274,7 +331,9 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
     gust = inputs.gust if inputs.gust is not None and inputs.gust.active else None
     block, tips = _Block(), []
     previous = float(inputs.airspeed_mps(sim.time_s))
-    for _ in range(n_ticks):
+    every = [e for e in (shape_every, diag_every) if e]
+    end = sim.ticks + n_ticks
+    while sim.ticks < end:
         t0 = sim.time_s
         airspeed = float(inputs.airspeed_mps(t0))
         command = inputs.flap_command_rad(t0)
@@ -282,14 +341,27 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         kick = kicks.get(sim.ticks, 0.0)
         if kick:
             sim.kick(tip_velocity_mps=kick)
-        if gust is not None:                  # as the node: turbulence and 1-cos gusts on the simulator's clock
-            gust.ticks = sim.ticks
-            sim.step(airspeed, command, gust.pair(airspeed))
+        if inputs.steady and sim.actuator.settled_on(command):
+            first = sim.ticks
+            stop = min([end, *(k for k in kicks if k > first), *((first // e + 1) * e for e in every)])
+            if gust is not None:
+                gust.ticks = first
+                w = gust.series(stop - first, airspeed)
+                rows = sim.record_gust(w, 1, airspeed)
+                w_end = w[1:]
+            else:
+                rows = sim.record(stop - first, 1, airspeed)
+                w_end = np.full(stop - first, sim.gust_mps)
+            block.add_recorded(sim, first, rows, airspeed, command, kick, w_end)
         else:
-            sim.step(airspeed, command)
-        st = sim.state()
-        block.add(st, airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
+            if gust is not None:              # as the node: turbulence and 1-cos gusts on the simulator's clock
+                gust.ticks = sim.ticks
+                sim.step(airspeed, command, gust.pair(airspeed))
+            else:
+                sim.step(airspeed, command)
+            block.add(sim.state(), airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
         previous = airspeed
+        st = sim.state()
         if shape_every and st.ticks % shape_every == 0:
             s_m, v_m, _ = sim.shape(int(shape_points))
             block.extra(names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(
