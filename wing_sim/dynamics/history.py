@@ -17,8 +17,8 @@ TIP_COLUMNS = ("tip_deflection_m", "tip_twist_rad", "tip_deflection_rate_mps", "
 class TimeHistory:
     """A sampled run (SI units). Arrays have one row per sample. Every history has the time and the
     tip columns (TIP_COLUMNS); the modal state eta (m, rad), its rates, the actuator states x_a, the
-    airspeed (m/s), the flaps (rad, one column per flap), the gust w_g (m/s) and the root bending
-    moment EI v''(0) (N m) are None where the source did not have them (a bag's ~/tip_state).
+    airspeed (m/s), the flaps (rad, one column per flap), the gust w_g (m/s), its turbulence part
+    (m/s) and the root bending moment EI v''(0) (N m) are None where the source did not have them (a bag's ~/tip_state).
     `source`: where the samples come from ('' for an offline run, the topic of a recorded one);
     `resampled`: gaps were filled by linear interpolation onto the median step, `missing_samples`
     of them; `info` records how an offline run was made."""
@@ -39,6 +39,7 @@ class TimeHistory:
     info: dict = field(default_factory=dict)
     gust_mps: np.ndarray | None = None
     root_bending_moment_nm: np.ndarray | None = None
+    turbulence_mps: np.ndarray | None = None  # the turbulence part of gust_mps (the shaping filter's output), m/s
     source: str = ""
     resampled: bool = False
     missing_samples: int = 0
