@@ -7,8 +7,8 @@ Phases (simulated time; `Phases` holds the durations):
    into the limit-cycle oscillation (LCO), controller off (it answers every tick with zero);
 2. controller on (its ~/enable service) in the developed LCO, just after a tip-twist peak: the LCO
    is captured. Switched on cold (the controller's state reset, as `simulate --controller-on`)
-   while the twist moves fast, it is not: the saturated flap drives a larger 16-19 deg
-   oscillation (offline, switch-on times 4.00..4.95 s in 0.05 s steps: 9 of 20 captured, each
+   while the twist moves fast, it is not: the saturated flap drives a larger 9-19 deg
+   oscillation (offline, switch-on times 4.00..4.95 s in 0.05 s steps: 7 of 20 captured, each
    within 0.05 s after a peak; `PEAK_FRACTION`);
 3. 25 m/s, controller on, `settle_s`; then Dryden turbulence (sigma 0.1 m/s, L 533.4 m, seed 0)
    for `turbulence_s` with the controller on,
