@@ -45,7 +45,7 @@ from wing_sim.presets import params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 
-__all__ = ["AirspeedSchedule", "kick_times", "take_all", "main"]
+__all__ = ["AirspeedSchedule", "kick_times", "take_all", "fresh_outputs", "main"]
 
 
 class AirspeedSchedule:
@@ -122,6 +122,18 @@ def take_all(subscription) -> None:
     subscription.callback = each
 
 
+def fresh_outputs(out_dir: Path, bag: str, rrd: str) -> tuple[Path, Path, Path]:
+    """(out_dir, bag folder, .rrd path): out_dir created and made absolute, the bag folder and the
+    .rrd of a previous run in it removed."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = out_dir.resolve()
+    bag_dir, rrd_path = out_dir / bag, out_dir / rrd
+    if bag_dir.exists():
+        shutil.rmtree(bag_dir)
+    rrd_path.unlink(missing_ok=True)
+    return out_dir, bag_dir, rrd_path
+
+
 def _child_env() -> dict:
     env = {k: v for k, v in os.environ.items() if k != "_ROS_WHEELS_BOOTSTRAP_COMPLETE"}
     env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
@@ -161,12 +173,7 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     schedule = AirspeedSchedule()
     every_s = 2.0
     kicks = kick_times(1.0, every_s, schedule.t1)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    out_dir = out_dir.resolve()
-    bag_dir, rrd_path = out_dir / "bag", out_dir / "wing_sim.rrd"
-    if bag_dir.exists():
-        shutil.rmtree(bag_dir)
-    rrd_path.unlink(missing_ok=True)
+    out_dir, bag_dir, rrd_path = fresh_outputs(out_dir, "bag", "wing_sim.rrd")
     env = _child_env()
     node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(params_file()),
                 "-p", "publish_clock:=true",

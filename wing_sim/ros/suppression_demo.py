@@ -24,7 +24,6 @@ a Controller tab (flap command and angle, on/off) and a Sensors tab (the control
 """
 from __future__ import annotations
 
-import shutil
 import subprocess
 import sys
 import threading
@@ -138,16 +137,12 @@ def run_scenario(out_dir: Path, phases: Phases, record: bool, rerun: bool, env: 
     from std_msgs.msg import Float64
     from std_srvs.srv import SetBool, Trigger
 
+    from wing_sim.ros.demo import fresh_outputs
     from wing_sim_msgs_py import conversions as cv
     from wing_sim_msgs_py import qos, topics
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    out_dir = out_dir.resolve()
-    bag_dir, rrd_path = out_dir / "bag_flutter_suppression", out_dir / "flutter_suppression.rrd"
-    if bag_dir.exists():
-        shutil.rmtree(bag_dir)
-    rrd_path.unlink(missing_ok=True)
-    controller_name = f"{topics.CONTROLLER_NODE_NAME}"
+    out_dir, bag_dir, rrd_path = fresh_outputs(out_dir, "bag_flutter_suppression", "flutter_suppression.rrd")
+    controller_name = topics.CONTROLLER_NODE_NAME
     node_cmd = [sys.executable, "-m", "wing_sim.ros.node", "--ros-args", "--params-file", str(params_file()),
                 "-p", "publish_clock:=true", "-p", "real_time_factor:=0.0", "-p", "lockstep:=true",
                 "-p", "lockstep_timeout_s:=5.0", "-p", f"initial_airspeed:={LCO_AIRSPEED_MPS}",
