@@ -39,18 +39,20 @@ class StateMessages:
         if cmd.size != self.n_flaps:
             raise ValueError(f"flap_command_rad must have {self.n_flaps} entries, got {cmd.size}")
         raw, t = self.raw, cdr.stamp_ns(st.time_s)   # one stamp shared by all state messages of the tick
+        # first what a controller answers the tick from (root loads, tip IMU, applied inputs): it
+        # computes while the other three go out (in lockstep the next tick waits for its answer)
         return [
-            (topics.TIP_STATE.name, raw.tip_state(t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
-                                                  st.tip_twist_rate_rad_s)),
-            (topics.MODAL_STATE.name, raw.modal_state(t, st.eta, st.eta_d)),
-            (topics.TIP_POSE.name, raw.tip_pose(t, st.tip_deflection_m, st.tip_twist_rad)),
             (topics.ROOT_LOADS.name, raw.root_loads(t, st.root_shear_n, reading.root_bending_moment_nm,
                                                     st.root_torsion_nm)),
             (topics.TIP_IMU.name, raw.tip_imu(t, reading.linear_acceleration_mps2, reading.angular_velocity_rad_s,
                                               st.tip_twist_rad, noise.acceleration_mps2 ** 2,
                                               noise.angular_rate_rad_s ** 2)),
             (topics.APPLIED_INPUTS.name, raw.applied_inputs(t, airspeed_mps, airspeed_rate_mps2, cmd, st.flap_rad,
-                                                            st.flap_rate_rad_s, kick_mps, gust_mps))]
+                                                            st.flap_rate_rad_s, kick_mps, gust_mps)),
+            (topics.TIP_STATE.name, raw.tip_state(t, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
+                                                  st.tip_twist_rate_rad_s)),
+            (topics.MODAL_STATE.name, raw.modal_state(t, st.eta, st.eta_d)),
+            (topics.TIP_POSE.name, raw.tip_pose(t, st.tip_deflection_m, st.tip_twist_rad))]
 
     def clock(self, time_s: float) -> bytes:
         """/clock of a simulated time (s) as CDR bytes."""
