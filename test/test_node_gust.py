@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from std_msgs.msg import Float64
 from std_srvs.srv import SetBool, Trigger
-from test_node import NODE_UNDER_TEST, Probe
+from test_node import NODE_UNDER_TEST, Probe, make_node
 from test_node_process import node_cmd  # noqa: F401  (fixture)
 
 from wing_sim.disturbances.turbulence import TurbulenceSpec
@@ -105,3 +105,35 @@ def test_gust_topic_and_trigger_and_refusal(context, spawn_python, node_cmd):  #
     assert w[t > t_fired + 2 * 10.0 / U + 0.01].max() == pytest.approx(0.5, abs=1e-12)
     values = [r.values for records in diag for r in records if "rejected_gust_not_finite" in r.values]
     assert values and int(values[-1]["rejected_gust_not_finite"]) == 2 and int(values[-1]["rejected_gust_out_of_range"]) == 1
+
+
+def test_node_rerun_recording_carries_the_gust_of_the_offline_run(context, tmp_path):
+    """The node's saved rerun recording (in process, free running, seeded Dryden turbulence): at every
+    tick /gust/velocity_mps and /gust/turbulence_mps equal the offline run's w_g (no 1-cos gust: all of
+    it is turbulence), and /gust/kussner_mps its Kuessner states, read back with rerun's reader."""
+    from test_rerun_stream import _scalars
+
+    from wing_sim.viz import rerun_stream as rs
+
+    path = tmp_path / "node.rrd"
+    node = make_node(context, rerun=f"save:{path}", bending_modes=2, torsion_modes=2, initial_airspeed=U,
+                     airspeed_slew_rate=0.0, turbulence_model="dryden", turbulence_sigma_mps=1.0,
+                     turbulence_length_scale_m=533.4, turbulence_seed=7)
+    try:
+        model = node.simulator.model
+        node.run(until=lambda n: n.ticks >= 400)
+    finally:
+        node.destroy_node()
+    offline = simulate(model, 0.4, U, kick_tip_velocity_mps=0.0, sample_dt_s=0.001,
+                       turbulence=TurbulenceSpec("dryden", 1.0, 533.4, 7))
+
+    def series(entity):      # by tick, read with rerun's reader
+        t, values = _scalars(path, entity)
+        assert np.allclose(t, np.arange(1, 401) * 1e-3, rtol=0, atol=1e-9)
+        return values
+
+    w, turb, z = series(rs.GUST_VELOCITY), series(rs.GUST_TURBULENCE), series(rs.GUST_KUSSNER)
+    assert np.array_equal(w[:, 0], offline.gust_mps[1:]) and np.array_equal(turb, w)
+    assert np.allclose(z, offline.x_a[1:, model.gust_states], rtol=0, atol=1e-12)
+    assert z.shape == (400, 2) and np.abs(z).max() > 0.1
+

@@ -18,8 +18,15 @@ class RerunRecording:
         self._closed: list = []           # ended recordings whose footer may still be written
         self.stream = self._open(values, sim)
 
+    def log_tick(self, state, gust_mps: float, gust_input) -> None:
+        """One tick's SimState with the applied gust velocity (m/s), its turbulence part (a GustInput's,
+        when it has turbulence) and the Kuessner gust states."""
+        turbulence = gust_input.turbulence_mps if gust_input.turbulence is not None else None
+        self.stream.log_sim_state(state, gust_mps, turbulence, self._kussner)
+
     def _open(self, values: dict, sim):
         """The rerun stream of the `rerun` parameter (None when off)."""
+        self._kussner = sim.model.gust_states    # indices of the Kuessner states in x_a
         if values["rerun"] == "off":
             return None
         from wing_sim.viz import rerun_stream

@@ -428,8 +428,8 @@ class WingSimNode(Node):
         if rate > 0 and self._ticks % max(1, round(self._values["rate_hz"] / rate)) == 0:
             s_m, v_m, _ = sim.shape(int(self._values["shape_points"]))
             self._pub[topics.WING_SHAPE.name].publish(cv.wing_shape_msg(st.time_s, s_m, v_m))
-        if self._rerun is not None:
-            self._rerun.log_sim_state(st)    # buffered; draws the 3D wing at its own rate
+        if self._rerun is not None:          # buffered; draws the 3D wing at its own rate
+            self._rerun_recording.log_tick(st, sim.gust_mps, self._gust_input)
         if self.timing is not None:
             self.timing.step_s.append(step_s)
             self.timing.step_cpu_s.append(step_cpu_s)
