@@ -39,7 +39,8 @@ def test_simulate_gust_json_has_the_peaks_of_the_library_run(capsys, tmp_path):
 def test_bag_analyze_reports_the_gust_response_of_a_simulate_bag_run(capsys, tmp_path):
     """`bag analyze --json` on a bag written by `simulate --bag` with a 1-cos gust and turbulence: its
     gust_response peaks and RMS of tip deflection, twist, root bending moment (from ~/root_loads) and
-    w_g (from ~/applied_inputs) are those of the offline run of the same case over the same ticks."""
+    w_g (from ~/applied_inputs) are those of the offline run of the same case over the same ticks; `bag rrd`
+    puts that w_g on the rerun series."""
     case = ["simulate", "--speed", "25", "--modes", "3", "3", "--duration", "3", "--kick", "0",
             "--gust", "1cos:amplitude=1,gradient=10,start=0.5", "--turbulence", "dryden:sigma=0.2,length=533.4,seed=5"]
     assert main(case + ["--bag", str(tmp_path / "bag")]) == 0
@@ -56,6 +57,14 @@ def test_bag_analyze_reports_the_gust_response_of_a_simulate_bag_run(capsys, tmp
         assert peaks["max"] == pytest.approx(y.max(), rel=1e-9) and peaks["t_max_s"] == pytest.approx(t[np.argmax(y)])
         assert peaks["min"] == pytest.approx(y.min(), rel=1e-9) and peaks["t_min_s"] == pytest.approx(t[np.argmin(y)])
         assert got["rms"][name] == pytest.approx(math.sqrt(np.mean(y**2)), rel=1e-9)
+    # `bag rrd`: the recorded w_g on the rerun series, read back with rerun's reader
+    from test_rerun_stream import _scalars
+
+    from wing_sim.viz.paths import GUST_VELOCITY
+    assert main(["bag", "rrd", str(tmp_path / "bag"), "-o", str(tmp_path / "bag.rrd")]) == 0
+    t, w = _scalars(tmp_path / "bag.rrd", GUST_VELOCITY)
+    assert np.abs(t - h.time_s[1:]).max() < 2e-9, np.abs(t - h.time_s[1:]).max()   # ns stamps
+    assert np.allclose(w[:, 0], h.gust_mps[1:], rtol=0, atol=1e-12)
     assert got["peaks"]["gust_velocity_mps"]["max"] > 0.5 and got["peaks"]["tip_deflection_m"]["max"] > 0.1
 
 

@@ -27,7 +27,8 @@ def _wing_from_bag(bag, wing, modal_names: Sequence[str]):
 def to_rrd(bag, output, wing=None, exaggeration: float = 1.0, wing_rate_hz: float = 30.0,
            application_id: str = "wing_sim", recording_id: str | None = None) -> Path:
     """Convert a recorded run to a rerun .rrd with the live stream's layout (rerun_stream, on
-    `sim_time` = header stamps). The 3D wing comes from ~/modal_state and the wing geometry
+    `sim_time` = header stamps; the gust velocity from ~/applied_inputs, the bag holds neither its
+    turbulence part nor the Kuessner states). The 3D wing comes from ~/modal_state and the wing geometry
     (`wing`: preset name, YAML path or Wing; default: the node's `wing` parameter if the recorder
     stored it), else from the ~/wing_shape markers (elastic axis, untwisted planform)."""
     from wing_sim.viz.rerun_stream import WingStream
@@ -90,7 +91,7 @@ def to_rrd(bag, output, wing=None, exaggeration: float = 1.0, wing_rate_hz: floa
         kwargs = {}
         if topics.APPLIED_INPUTS in group:
             inputs = cv.applied_inputs_from_msg(group[topics.APPLIED_INPUTS])
-            kwargs.update(airspeed_mps=inputs.airspeed_mps, flap_rad=inputs.flap_rad)
+            kwargs.update(airspeed_mps=inputs.airspeed_mps, flap_rad=inputs.flap_rad, gust_mps=inputs.gust_mps)
         if topics.ROOT_LOADS in group:
             loads = cv.root_loads_from_msg(group[topics.ROOT_LOADS])
             kwargs.update(root_shear_n=loads.root_shear_n, root_bending_moment_nm=loads.root_bending_moment_nm,
