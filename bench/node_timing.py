@@ -25,6 +25,7 @@ in use). Reported, per rate:
     completions longer than 40 ms (those limits stop a real-time thread for ~50 ms);
   - the load average (1 min) before and after each run.
 --dds-threads normal leaves the node's DDS threads at normal priority (an A/B of that choice).
+--turbulence dryden:sigma=1,length=533.4,seed=7 sets the node's turbulence parameters (default off).
 Results: bench/results/node_timing.json and .md.
 --rerun SINK sets the node's `rerun` parameter (default off); a bare `save` writes the .rrd into the
 run's temporary folder (its size is reported).
@@ -33,6 +34,7 @@ run's temporary folder (its size is reported).
     .venv/bin/python bench/node_timing.py --duration 5 --rates 1000
     .venv/bin/python bench/node_timing.py --rates 1000 --rerun save --output bench/results/node_timing_rerun.json
     .venv/bin/python bench/node_timing.py --rates 1000 --runs 5 --realtime-priority 50   # five runs, one row each
+    .venv/bin/python bench/node_timing.py --rates 1000 --turbulence dryden:sigma=1,length=533.4,seed=7
 """
 from __future__ import annotations
 
@@ -135,8 +137,22 @@ def long_gaps(done_s, threshold_s: float = 0.04) -> dict:
     return {"over_40ms": int(big.size), "max_ms": round(1e3 * float(gaps.max()), 3) if gaps.size else None}
 
 
+def _turbulence_parameters(text: str | None) -> list:
+    """The node parameters of a --turbulence spec (none when off)."""
+    from rclpy.parameter import Parameter
+
+    from wing_sim.disturbances.turbulence import parse_turbulence
+
+    if not text:
+        return []
+    spec = parse_turbulence(text)
+    return [Parameter("turbulence_model", value=spec.model), Parameter("turbulence_sigma_mps", value=float(spec.sigma_mps)),
+            Parameter("turbulence_length_scale_m", value=float(spec.length_m)),
+            Parameter("turbulence_seed", value=int(spec.seed))]
+
+
 def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0, rerun: str = "off",
-             dds_threads: str = "fifo") -> dict:
+             dds_threads: str = "fifo", turbulence: str | None = None) -> dict:
     import rclpy
     from rclpy.parameter import Parameter
 
@@ -156,7 +172,8 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
     node = WingSimNode(context=ctx, record_timing=True, parameter_overrides=[
         Parameter("rate_hz", value=int(rate_hz)), Parameter("real_time_factor", value=1.0),
         Parameter("initial_airspeed", value=36.0),    # above flutter: a limit cycle, the busy case
-        Parameter("realtime_priority", value=int(priority)), Parameter("rerun", value=rerun)])
+        Parameter("realtime_priority", value=int(priority)), Parameter("rerun", value=rerun),
+        *_turbulence_parameters(turbulence)])
     node.simulator.kick(0.5)
     total = warmup_s + duration_s + 1.0
     children = [subprocess.Popen([sys.executable, "-c", BARE_TIMER, str(rate_hz), str(total), str(tmp / "bare.json"), str(priority)],
@@ -219,14 +236,15 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
         "long_gaps": long_gaps(done), "steal_ms_all_cpus": round(1e3 * steal, 1),
         "load_1min_before": round(load0, 2), "load_1min_after": round(os.getloadavg()[0], 2),
         "tip_state_received_by_subscriber": received,
-        "rerun": rerun, "rrd_bytes": rrd.stat().st_size if rrd is not None and rrd.exists() else None,
+        "turbulence": turbulence or "off", "rerun": rerun, "rrd_bytes": rrd.stat().st_size if rrd is not None and rrd.exists() else None,
     }
 
 
 def markdown(results: list[dict], meta: dict) -> str:
     lines = [f"# wing_sim_node pacing ({meta['date']}, {meta['machine']})", "",
              f"Command: `{meta['command']}`; load average at the end {tuple(round(x, 2) for x in meta['load_average_at_end'])}; "
-             f"realtime_priority {meta['realtime_priority']}; rerun {meta.get('rerun', 'off')}; model: hale, Wagner, 5+5 modes, nonlinear, at 36 m/s (LCO); "
+             f"realtime_priority {meta['realtime_priority']}; rerun {meta.get('rerun', 'off')}; "
+             f"turbulence {meta.get('turbulence', 'off')}; model: hale, Wagner, 5+5 modes, nonlinear, at 36 m/s (LCO); "
              "one remote subscriber of ~/tip_state; a bare rclpy timer at the same rate in another process.", "",
              "| rate Hz | achieved Hz | error % | ticks owed at end | ticks behind wall | resyncs | overrun wake-ups | max ticks/wake | "
              "lag p50/p99/max ms | jitter p50/p99/max ms | step p50/p99 ms | step CPU p50/p99 ms | tick p50/p99 ms | bare timer Hz | "
@@ -279,9 +297,18 @@ def main(argv=None) -> int:
     parser.add_argument("--dds-threads", choices=("fifo", "normal"), default="fifo",
                         help="with a priority: the node's DDS threads under SCHED_FIFO one level lower (fifo, "
                              "what the node does) or left at normal priority (normal, for an A/B)")
+    parser.add_argument("--turbulence", default=None, metavar="dryden|von_karman:sigma=M/S,length=M,seed=N",
+                        help="the node's turbulence parameters (default off)")
     parser.add_argument("--output", default=None,
                         help="results file (default bench/results/node_timing.json, node_timing_rt.json with a priority)")
     args = parser.parse_args(argv)
+    if args.turbulence:
+        from wing_sim.disturbances.turbulence import parse_turbulence
+
+        try:
+            parse_turbulence(args.turbulence)
+        except ValueError as exc:
+            parser.error(str(exc))
     os.environ.setdefault("ROS_DOMAIN_ID", str(os.getpid() % 101 + 1))
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.environ.setdefault("CI", "1")   # no rerun analytics
@@ -290,13 +317,15 @@ def main(argv=None) -> int:
     results = []
     for rate in args.rates:
         for _ in range(args.runs):
-            r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun, args.dds_threads)
+            r = run_rate(rate, args.duration, args.warmup, args.realtime_priority, args.rerun, args.dds_threads,
+                         args.turbulence)
             print(json.dumps(r), flush=True)
             results.append(r)
             meta = {"date": time.strftime("%Y-%m-%d %H:%M"),
                     "machine": f"{platform.node()} {os.cpu_count()} CPU, Python {platform.python_version()}",
                     "command": "bench/node_timing.py " + " ".join(argv if argv is not None else sys.argv[1:]),
-                    "load_average_at_end": os.getloadavg(), "realtime_priority": args.realtime_priority, "rerun": args.rerun}
+                    "load_average_at_end": os.getloadavg(), "realtime_priority": args.realtime_priority, "rerun": args.rerun,
+                    "turbulence": args.turbulence or "off"}
             out.write_text(json.dumps({"meta": meta, "results": results}, indent=2) + "\n")   # after every run
             out.with_suffix(".md").write_text(markdown(results, meta))
     print(markdown(results, meta))
