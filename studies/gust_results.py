@@ -174,13 +174,14 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=20000.0, help="time-domain record, s")
     parser.add_argument("--dt", type=float, default=0.002, help="tick of the time-domain run, s")
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--sigma", type=float, default=0.1, help="rms gust velocity of rms_nonlinear, m/s (default 0.1)")
     args = parser.parse_args()
     if args.part == "sears":
         result = sears_table()
     elif args.part == "rms":
         result = rms_paths(args.duration, args.dt, args.seed)
     elif args.part == "rms_nonlinear":
-        result = rms_nonlinear(args.duration, args.dt, args.seed)
+        result = rms_nonlinear(args.duration, args.dt, args.seed, args.sigma)
     elif args.part == "peaks":
         result = gust_peaks()
     else:
@@ -188,6 +189,8 @@ def main() -> None:
     RESULTS.mkdir(exist_ok=True)
     text = json.dumps(result, indent=1)
     suffix = f"_{args.seed}" if args.part.startswith("rms") else ""
+    if args.part == "rms_nonlinear" and args.sigma != 0.1:
+        suffix += f"_sigma{args.sigma:g}"
     (RESULTS / f"gust_{args.part}{suffix}.json").write_text(text + "\n")
     print(text)
 
