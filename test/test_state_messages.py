@@ -44,6 +44,6 @@ def test_refilled_messages_serialise_like_the_builders_tick_after_tick():
         got = messages.fill(st, reading, noise, airspeed_mps=airspeed, airspeed_rate_mps2=rate,
                             flap_command_rad=flaps, kick_mps=kick, gust_mps=gust)
         want = built(st, reading, noise, n_bending, span_m, airspeed, rate, flaps, kick, gust)
-        assert [name for name, _ in got] == list(want)
+        assert sorted(name for name, _ in got) == sorted(want)      # the order is the node's publishing order
         for name, msg in got:
             assert serialize_message(msg) == serialize_message(want[name]), (tick, name)

@@ -74,9 +74,11 @@ class StateMessages:
         m.header.stamp = t
         m.position = _doubles((airspeed_mps, cmd, st.flap_rad, kick_mps, gust_mps))
         m.velocity = _doubles((airspeed_rate_mps2, self._flap_zeros, st.flap_rate_rad_s, 0.0, 0.0))
-        return [(topics.TIP_STATE.name, self._tip_state), (topics.MODAL_STATE.name, self._modal_state),
-                (topics.TIP_POSE.name, self._tip_pose), (topics.ROOT_LOADS.name, self._root_loads),
-                (topics.TIP_IMU.name, self._tip_imu), (topics.APPLIED_INPUTS.name, self._applied_inputs)]
+        # first what a controller answers the tick from (root loads, tip IMU, applied inputs): it
+        # computes while the other three go out (in lockstep the next tick waits for its answer)
+        return [(topics.ROOT_LOADS.name, self._root_loads), (topics.TIP_IMU.name, self._tip_imu),
+                (topics.APPLIED_INPUTS.name, self._applied_inputs), (topics.TIP_STATE.name, self._tip_state),
+                (topics.MODAL_STATE.name, self._modal_state), (topics.TIP_POSE.name, self._tip_pose)]
 
     def _fill_imu(self, t, reading, noise, half: float) -> None:
         m = self._tip_imu
