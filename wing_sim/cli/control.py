@@ -15,19 +15,33 @@ import numpy as np
 
 from wing_sim.cli.common import add_model_arguments, model_from_args, parse_range, print_json
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "GLA_TURBULENCE", "GLA_ROOT_MOMENT_WEIGHT"]
+
+GLA_TURBULENCE = "dryden:sigma=1,length=533.4"
+GLA_ROOT_MOMENT_WEIGHT = 2e-8
+"""The gust-load-alleviation design of docs/control.md (1/(N m)^2): flap RMS about 0.1 rad at sigma = 1 m/s."""
 
 
 def add_arguments(parser) -> None:
     sub = parser.add_subparsers(dest="control_command", metavar="ACTION", required=True)
-    d = sub.add_parser("design", help="LQG flutter-suppression controller at one airspeed (.npz + .yaml)")
+    d = sub.add_parser("design", help="LQG flutter-suppression or gust-load-alleviation controller (.npz + .yaml)")
     add_model_arguments(d)
-    d.add_argument("--speed", type=float, default=36.0, help="design airspeed, m/s (default 36)")
+    d.add_argument("--objective", choices=("flutter", "gla"), default="flutter",
+                   help="flutter: the flutter-suppression weights (default); gla: gust-load alleviation, the "
+                        "turbulence filter in the plant and a root-bending-moment weight (defaults: --speed 25, "
+                        f"--turbulence {GLA_TURBULENCE}, --root-moment-weight {GLA_ROOT_MOMENT_WEIGHT:g}, "
+                        "no tip weights)")
+    d.add_argument("--speed", type=float, default=None, help="design airspeed, m/s (default 36; 25 for gla)")
+    d.add_argument("--turbulence", metavar="dryden:sigma=S,length=L", default=None,
+                   help="turbulence model whose shaping filter joins the design plant (Kalman process noise)")
+    d.add_argument("--root-moment-weight", type=float, default=None,
+                   help=f"LQR weight on the root bending moment, 1/(N m)^2 (default 0; {GLA_ROOT_MOMENT_WEIGHT:g} for gla)")
     d.add_argument("--rate", type=int, default=1000, help="controller rate = the node's rate_hz (default 1000)")
     d.add_argument("--schedule", choices=("dynamic_pressure", "none"), default="dynamic_pressure",
                    help="gain schedule: min(1, (U/U_design)^2) (default), or none (one fixed gain)")
-    d.add_argument("--twist-weight", type=float, default=100.0, help="LQR weight on tip twist, 1/rad^2")
-    d.add_argument("--deflection-weight", type=float, default=1.0, help="LQR weight on tip deflection, 1/m^2")
+    d.add_argument("--twist-weight", type=float, default=None, help="LQR weight on tip twist, 1/rad^2 (default 100; 0 for gla)")
+    d.add_argument("--deflection-weight", type=float, default=None,
+                   help="LQR weight on tip deflection, 1/m^2 (default 1; 0 for gla)")
     d.add_argument("--command-weight", type=float, default=1.0, help="LQR weight on the flap command, 1/rad^2")
     d.add_argument("--measurement-noise", type=float, nargs=4, default=None,
                    metavar=("ACC", "RATE_X", "RATE_Y", "MOMENT"),
@@ -51,18 +65,26 @@ def _design(args) -> int:
     import yaml
 
     from wing_sim.control.design import LQGWeights, design_lqg
+    from wing_sim.disturbances.turbulence import parse_turbulence
 
     if not str(args.output).endswith(".npz"):
         raise ValueError(f"--output: expected a .npz file name, got {args.output!r}")
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise ValueError(f"--speed: must be a positive airspeed in m/s, got {args.speed}")
     if not 10 <= args.rate <= 10000:
         raise ValueError(f"--rate: must lie in 10..10000 Hz, got {args.rate}")
+    gla = args.objective == "gla"
+    pick = lambda value, flutter, gust: value if value is not None else (gust if gla else flutter)
+    speed = pick(args.speed, 36.0, 25.0)
+    if not (math.isfinite(speed) and speed > 0):
+        raise ValueError(f"--speed: must be a positive airspeed in m/s, got {speed}")
+    text = pick(args.turbulence, None, GLA_TURBULENCE)
+    turbulence = parse_turbulence(text) if text else None
     extra = {} if args.measurement_noise is None else {"measurement": tuple(args.measurement_noise)}
-    weights = LQGWeights(tip_deflection=args.deflection_weight, tip_twist=args.twist_weight,
-                         command=args.command_weight, **extra)
+    weights = LQGWeights(tip_deflection=pick(args.deflection_weight, 1.0, 0.0), tip_twist=pick(args.twist_weight, 100.0, 0.0),
+                         command=args.command_weight, root_bending_moment=pick(args.root_moment_weight, 0.0,
+                                                                                GLA_ROOT_MOMENT_WEIGHT), **extra)
     model = model_from_args(args)
-    ctrl = design_lqg(model, args.speed, 1.0 / args.rate, weights, schedule=args.schedule)
+    ctrl = design_lqg(model, speed, 1.0 / args.rate, weights, schedule=args.schedule, turbulence=turbulence)
+    ctrl.info["objective"] = args.objective
     ctrl.save(args.output)
     summary = {"controller_file": str(args.output), "design_airspeed_mps": ctrl.design_airspeed_mps,
                "dt_s": ctrl.dt_s, "schedule": ctrl.schedule, "states": ctrl.n_states,

@@ -61,15 +61,19 @@ class ClosedLoopHistory:
 
 
 def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tuple[tuple[float, float], ...] = (),
-                    on_time_s: float | None = 0.0, noise: SensorNoise = SensorNoise(), gust=None) -> ClosedLoopHistory:
+                    on_time_s: float | None = 0.0, noise: SensorNoise = SensorNoise(), gust=None,
+                    record_every: int = 1) -> ClosedLoopHistory:
     """Run `sim` (a Simulator, from its current state) for duration_s with `controller` in the loop.
 
     airspeed_mps: a number or a function of the time at the start of the tick (s); kicks:
     (time_s, tip velocity m/s) impulses applied before the tick that starts at time_s (a kick at 0
     is applied before the first tick, as the node's ~/kick before it starts); on_time_s: the
     controller's commands are used from this time on (None: never, an open-loop run); gust: a
-    `wing_sim.disturbances.gust_input.GustInput` giving w_g (m/s) per tick (as `simulate`), or None.
+    `wing_sim.disturbances.gust_input.GustInput` giving w_g (m/s) per tick (as `simulate`), or None;
+    record_every: keep every n-th tick in the history (long turbulence runs; the loop still runs every tick).
     """
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise ValueError(f"record_every: must be an integer >= 1, got {record_every!r}")
     if not math.isclose(controller.dt_s, sim.dt_s, rel_tol=1e-12):
         raise ValueError(f"controller: designed for dt {controller.dt_s} s, the simulator steps {sim.dt_s} s")
     if len(controller.output_names) != sim.n_flaps:
@@ -85,6 +89,7 @@ def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tup
     logs = {k: [] for k in ("t", "v", "phi", "cmd", "beta", "rate", "y", "U")}
     command = np.zeros(F)
     controller.reset()
+    done = 0
     for k in range(n_ticks):
         while pending and pending[0][0] <= k:
             sim.kick(pending.pop(0)[1])
@@ -92,11 +97,14 @@ def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tup
         U = speed(k * dt)
         if not sim.step(U, applied, gust.pair(U) if gust is not None else 0.0):
             break
+        done = k + 1
         y = sensors.measure(sim).vector()
         if on_tick is not None and k + 1 >= on_tick:
             if k + 1 == on_tick:
                 controller.reset()
             command = controller.step(y, sim.airspeed_mps)
+        if (k + 1) % record_every:
+            continue
         tip = sim.tip()
         for key, value in zip(logs, (sim.time_s, tip[0], tip[1], applied, sim.actuator.beta.copy(),
                                      sim.actuator.beta_t.copy(), y, sim.airspeed_mps)):
@@ -104,4 +112,5 @@ def run_closed_loop(sim, controller, duration_s: float, airspeed_mps, kicks: tup
     arr = lambda key, width=None: np.array(logs[key]).reshape(len(logs["t"]), -1) if width else np.array(logs[key])
     return ClosedLoopHistory(arr("t"), arr("v"), arr("phi"), arr("cmd", F), arr("beta", F), arr("rate", F),
                              arr("y", len(SENSOR_NAMES)), arr("U"), sim.valid, sim.reason,
-                             {"dt_s": dt, "ticks": len(logs["t"]), "on_time_s": on_time_s, "noise": noise.__dict__})
+                             {"dt_s": dt, "ticks": done, "record_every": record_every,
+                              "on_time_s": on_time_s, "noise": noise.__dict__})
