@@ -44,7 +44,8 @@ def _stats(series: dict) -> dict:
     return out
 
 
-def nonlinear(controller_path: str | None, sigma: float, duration_s: float, seed: int, every: int = 20) -> dict:
+def nonlinear(controller_path: str | None, sigma: float, duration_s: float, seed: int, every: int = 20,
+              discard_s: float = DISCARD_S) -> dict:
     """Nonlinear hale 5+5 Wagner at 25 m/s: closed loop (run_closed_loop) or open loop (simulate)."""
     from wing_sim.control.closed_loop import run_closed_loop
     from wing_sim.control.controller import load_controller
@@ -67,11 +68,11 @@ def nonlinear(controller_path: str | None, sigma: float, duration_s: float, seed
         series = {"root_bending_moment_nm": h.sensors[:, 3], "tip_deflection_m": h.tip_deflection_m,
                   "tip_twist_rad": h.tip_twist_rad, "flap_rad": h.flap_rad[:, 0],
                   "flap_rate_rad_s": h.flap_rate_rad_s[:, 0]}
-    keep = t >= DISCARD_S
+    keep = t >= discard_s
     return {"case": {"wing": "hale", "modes": [5, 5], "aero": "wagner", "nonlinear": True,
                      "airspeed_mps": AIRSPEED_MPS, "turbulence": "dryden", "sigma_mps": sigma, "length_m": LENGTH_M,
                      "seed": seed, "duration_s": duration_s, "dt_s": DT_S, "record_every_ticks": every,
-                     "discarded_s": DISCARD_S, "controller": controller_path, "valid": valid,
+                     "discarded_s": discard_s, "controller": controller_path, "valid": valid,
                      "final_time_s": float(t[-1]) if t.size else 0.0},
             "time_domain": _stats({k: v[keep] for k, v in series.items()}),
             "wall_time_s": time.perf_counter() - start}
@@ -106,6 +107,7 @@ def main() -> None:
     parser.add_argument("--sigma", type=float, default=None, help="turbulence RMS, m/s (default 0.1 nonlinear, 1 linear)")
     parser.add_argument("--duration", type=float, default=20500.0, help="record length, s (default 20500)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--discard", type=float, default=DISCARD_S, help="start of the record discarded, s (default 500)")
     parser.add_argument("--tag", default=None, help="result file tag (default: controller file stem or open)")
     args = parser.parse_args()
     if args.open_loop == bool(args.controller):
@@ -113,7 +115,7 @@ def main() -> None:
     sigma = args.sigma if args.sigma is not None else (0.1 if args.part == "nonlinear" else 1.0)
     tag = args.tag or ("open" if args.open_loop else Path(args.controller).stem)
     if args.part == "nonlinear":
-        result = nonlinear(args.controller, sigma, args.duration, args.seed)
+        result = nonlinear(args.controller, sigma, args.duration, args.seed, discard_s=args.discard)
     else:
         if args.open_loop:
             parser.error("linear: give --controller FILE (the open loop is computed next to it)")

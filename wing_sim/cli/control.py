@@ -31,7 +31,9 @@ def add_arguments(parser) -> None:
                         "turbulence filter in the plant and a root-bending-moment weight (defaults: --speed 25, "
                         f"--turbulence {GLA_TURBULENCE}, --root-moment-weight {GLA_ROOT_MOMENT_WEIGHT:g}, "
                         "no tip weights)")
-    d.add_argument("--speed", type=float, default=None, help="design airspeed, m/s (default 36; 25 for gla)")
+    d.add_argument("--speed", default=None, metavar="U[,U,...]",
+                   help="design airspeed, m/s (default 36; 25 for gla); several (e.g. 30,34,36,38,40): a gain-scheduled "
+                        "controller, the designs interpolated in airspeed")
     d.add_argument("--turbulence", metavar="dryden:sigma=S,length=L", default=None,
                    help="turbulence model whose shaping filter joins the design plant (Kalman process noise)")
     d.add_argument("--root-moment-weight", type=float, default=None,
@@ -64,6 +66,7 @@ def run(args) -> int:
 def _design(args) -> int:
     import yaml
 
+    from wing_sim.control.controller import ScheduledController
     from wing_sim.control.design import LQGWeights, design_lqg
     from wing_sim.disturbances.turbulence import parse_turbulence
 
@@ -73,9 +76,7 @@ def _design(args) -> int:
         raise ValueError(f"--rate: must lie in 10..10000 Hz, got {args.rate}")
     gla = args.objective == "gla"
     pick = lambda value, flutter, gust: value if value is not None else (gust if gla else flutter)
-    speed = pick(args.speed, 36.0, 25.0)
-    if not (math.isfinite(speed) and speed > 0):
-        raise ValueError(f"--speed: must be a positive airspeed in m/s, got {speed}")
+    speeds = _speeds(pick(args.speed, "36", "25"))
     text = pick(args.turbulence, None, GLA_TURBULENCE)
     turbulence = parse_turbulence(text) if text else None
     extra = {} if args.measurement_noise is None else {"measurement": tuple(args.measurement_noise)}
@@ -83,13 +84,18 @@ def _design(args) -> int:
                          command=args.command_weight, root_bending_moment=pick(args.root_moment_weight, 0.0,
                                                                                 GLA_ROOT_MOMENT_WEIGHT), **extra)
     model = model_from_args(args)
-    ctrl = design_lqg(model, speed, 1.0 / args.rate, weights, schedule=args.schedule, turbulence=turbulence)
-    ctrl.info["objective"] = args.objective
+    designs = [design_lqg(model, U, 1.0 / args.rate, weights, schedule=args.schedule if len(speeds) == 1 else "none",
+                          turbulence=turbulence) for U in speeds]
+    for d in designs:
+        d.info["objective"] = args.objective
+    ctrl = designs[0] if len(designs) == 1 else ScheduledController(designs)
     ctrl.save(args.output)
     summary = {"controller_file": str(args.output), "design_airspeed_mps": ctrl.design_airspeed_mps,
                "dt_s": ctrl.dt_s, "schedule": ctrl.schedule, "states": ctrl.n_states,
                "inputs": list(ctrl.input_names), "outputs": list(ctrl.output_names),
                "command_limit_rad": ctrl.command_limit_rad.tolist(), "weights": ctrl.weights, **ctrl.info}
+    if len(designs) > 1:
+        summary["design_airspeed_mps"] = list(speeds)
     yaml_path = str(Path(args.output).with_suffix(".yaml"))
     with open(yaml_path, "w") as fh:
         yaml.safe_dump(summary, fh, sort_keys=False)
@@ -97,9 +103,25 @@ def _design(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(f"controller: {ctrl.n_states} states at {1 / ctrl.dt_s:g} Hz, designed at {ctrl.design_airspeed_mps:g} m/s "
+        print(f"controller: {ctrl.n_states} states at {1 / ctrl.dt_s:g} Hz, designed at {_fmt(ctrl.design_airspeed_mps)} m/s "
               f"({ctrl.schedule} schedule) -> {args.output}, {yaml_path}")
     return 0
+
+
+def _speeds(text: str) -> list[float]:
+    """'36' or '30,34,36' -> design airspeeds (m/s), positive, distinct."""
+    try:
+        speeds = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"--speed: expected airspeeds in m/s separated by commas, got {text!r}") from None
+    if not all(math.isfinite(U) and U > 0 for U in speeds) or len(set(speeds)) != len(speeds):
+        raise ValueError(f"--speed: airspeeds must be positive, finite and distinct, got {text!r}")
+    return sorted(speeds)
+
+
+def _fmt(speeds) -> str:
+    """A design airspeed or a tuple of them as text."""
+    return ",".join(f"{U:g}" for U in np.atleast_1d(speeds))
 
 
 def _analyze(args) -> int:
@@ -109,6 +131,8 @@ def _analyze(args) -> int:
 
     ctrl = load_controller(args.controller)
     if args.schedule != "file":
+        if ctrl.schedule == "interpolated":
+            raise ValueError("--schedule: a gain-scheduled (interpolated) controller keeps its own schedule")
         ctrl.schedule = args.schedule
     speeds = parse_range(args.speeds)
     if np.any(speeds < 0):
@@ -122,7 +146,7 @@ def _analyze(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"controller {args.controller}: designed at {ctrl.design_airspeed_mps:g} m/s, schedule {ctrl.schedule}")
+    print(f"controller {args.controller}: designed at {_fmt(ctrl.design_airspeed_mps)} m/s, schedule {ctrl.schedule}")
     print(f"  open-loop flutter {summary['open_loop_flutter_speed_mps']:.2f} m/s, divergence "
           f"{summary['open_loop_divergence_speed_mps']:.2f} m/s")
     print(f"  closed loop stable over {summary['stable_intervals_mps']} m/s (absolute flutter speed "
@@ -167,7 +191,8 @@ def _summary(points, ctrl, open_loop, first_crossing) -> dict:
     bad_robust = [U for U, r in zip(speeds, robust) if not r]
     stable_points = [p for p, s in zip(points, stable) if s]
     return {
-        "controller": {"design_airspeed_mps": ctrl.design_airspeed_mps, "schedule": ctrl.schedule, "dt_s": ctrl.dt_s,
+        "controller": {"design_airspeed_mps": np.asarray(ctrl.design_airspeed_mps).tolist(), "schedule": ctrl.schedule,
+                       "dt_s": ctrl.dt_s,
                        "states": ctrl.n_states},
         "open_loop_flutter_speed_mps": open_loop.flutter_speed_mps,
         "open_loop_divergence_speed_mps": open_loop.divergence_speed_mps,
@@ -206,7 +231,7 @@ def _plots(points, ctrl, directory: Path, prefix: str) -> None:
     ax.axvline(0, color="k", lw=0.6)
     ax.set_xlabel("real part (1/s), s = ln(z)/dt")
     ax.set_ylabel("imaginary part (rad/s)")
-    ax.set_title(f"closed-loop root locus vs airspeed (design {ctrl.design_airspeed_mps:g} m/s, {ctrl.schedule})")
+    ax.set_title(f"closed-loop root locus vs airspeed (design {_fmt(ctrl.design_airspeed_mps)} m/s, {ctrl.schedule})")
     fig.colorbar(sc, label="airspeed (m/s)")
     fig.tight_layout()
     fig.savefig(directory / f"{prefix}root_locus.png", dpi=110)

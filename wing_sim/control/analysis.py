@@ -1,13 +1,14 @@
 """Linear closed-loop analysis of a discrete controller on the sampled plant, across airspeed.
 
 At each airspeed U (m/s): the plant of `design.design_plant` (one-tick input delay, actuator) and
-the controller with its gain schedule g(U), loop closed by hand:
+the controller in effect at U (`ctrl.at(U)`: the gain schedule g(U) folded into C and D, or the
+interpolated designs of a scheduled controller; a frozen-airspeed analysis), loop closed by hand:
 
-    [s; x_c][k+1] = [[A + g B D Cy, g B C], [Bc Cy, Ac]] [s; x_c][k]
+    [s; x_c][k+1] = [[A + B D Cy, B C], [Bc Cy, Ac]] [s; x_c][k]
 
 Stability = spectral radius < 1 (growth rate ln(rho) / dt, 1/s). The same poles from
 python-control's `feedback` are kept as a cross-check (`python_control_poles`). Margins at the flap
-loop (broken at the command, L = -g K P): the gain margin and phase margin found on the closed-loop
+loop (broken at the command, L = -K(U) P): the gain margin and phase margin found on the closed-loop
 eigenvalues themselves (the loop gain multiplied by k, or by exp(+-j theta), until a pole leaves
 the unit circle: exact for this SISO loop, however many lightly damped modes the Bode plot has),
 and python-control's disk margins (`disk_margins`, balanced skew, a lower bound of both). Control
@@ -46,8 +47,10 @@ class SpeedPoint:
 
 
 def closed_loop_matrix(plant, ctrl, gain: complex = 1.0) -> np.ndarray:
-    """Closed-loop state matrix (module docstring); gain multiplies the controller output."""
-    g = gain * ctrl.gain(plant.airspeed_mps)
+    """Closed-loop state matrix (module docstring) with the controller in effect at the plant's
+    airspeed (`ctrl.at(U)`: its gain schedule or interpolated designs); gain multiplies its output."""
+    ctrl = ctrl.at(plant.airspeed_mps)
+    g = gain
     A, B, Cy = plant.A, plant.B, plant.Cy
     return np.block([[A + g * B @ ctrl.D @ Cy, g * B @ ctrl.C], [ctrl.B @ Cy, ctrl.A]])
 
@@ -57,8 +60,8 @@ def python_control_poles(plant, ctrl) -> np.ndarray:
     feedback since u = K y): an independent path to `closed_loop_matrix`."""
     import control
 
-    g = ctrl.gain(plant.airspeed_mps)
-    K = control.ss(ctrl.A, ctrl.B, g * ctrl.C, g * ctrl.D, ctrl.dt_s)
+    k = ctrl.at(plant.airspeed_mps)
+    K = control.ss(k.A, k.B, k.C, k.D, k.dt_s)
     return control.poles(control.feedback(plant.control_system(), K, sign=1))
 
 
@@ -107,8 +110,8 @@ def disk_margins(plant, ctrl) -> tuple[float, float]:
     (python-control returns the gain margin in dB already)."""
     import control
 
-    g = ctrl.gain(plant.airspeed_mps)
-    K = control.ss(ctrl.A, ctrl.B, g * ctrl.C, g * ctrl.D, ctrl.dt_s)
+    k = ctrl.at(plant.airspeed_mps)
+    K = control.ss(k.A, k.B, k.C, k.D, k.dt_s)
     loop = -K * plant.control_system()
     _, dgm, dpm = control.disk_margins(loop, _frequency_grid(plant, ctrl), skew=0.0)
     return float(dgm) if np.isfinite(dgm) else math.inf, float(dpm)

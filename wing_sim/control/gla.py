@@ -90,22 +90,18 @@ def psd_rms(model, ctrl, spec, airspeed_mps: float, dt_s: float, omega_min_rad_s
 
 
 @njit(cache=True)
-def _run(A, b, C, w, x, out):
-    """x[k+1] = A x[k] + b w[k]; out[k] = C x[k+1]."""
-    n = x.size
-    y = np.empty(n)
+def _run_modal(lam, b, CV, w, z, every, out):
+    """Modal recursion z[k+1] = lam z[k] + b w[k]; out[k // every] = Re(CV z[k+1]) at every `every`-th tick."""
     for k in range(w.size):
-        for i in range(n):
-            s = b[i] * w[k]
-            for j in range(n):
-                s += A[i, j] * x[j]
-            y[i] = s
-        x[:] = y
-        for r in range(C.shape[0]):
-            s = 0.0
-            for j in range(n):
-                s += C[r, j] * x[j]
-            out[k, r] = s
+        for i in range(z.size):
+            z[i] = lam[i] * z[i] + b[i] * w[k]
+        if (k + 1) % every == 0:
+            row = (k + 1) // every - 1
+            for r in range(CV.shape[0]):
+                s = 0.0
+                for i in range(z.size):
+                    s += (CV[r, i] * z[i]).real
+                out[row, r] = s
 
 
 def batch_rms(y: np.ndarray, batches: int = 20) -> tuple[float, float]:
@@ -120,31 +116,34 @@ def batch_rms(y: np.ndarray, batches: int = 20) -> tuple[float, float]:
 def time_domain(model, ctrl, spec, airspeed_mps: float, dt_s: float, duration_s: float,
                 discard_s: float = 500.0, block_s: float = 1000.0, every: int = 10) -> dict:
     """{output: {rms, stat_error_1sigma}} of the linear loop driven by the seeded generator over
-    duration_s (s), the first discard_s dropped; outputs kept every `every` ticks."""
+    duration_s (s), the first discard_s dropped; outputs kept every `every` ticks. The loop runs in
+    its modal coordinates (one complex multiply-add per mode and tick; the loop matrix is
+    diagonalisable: the filter's double pole is not in it), w_g held over each tick (ZOH)."""
     plant = design_plant(model, airspeed_mps, dt_s)
     A, nc = _loop(plant, ctrl)
     b = np.zeros(A.shape[0])
     b[:plant.A.shape[0]] = plant.Bw[:, 0]
-    C = np.ascontiguousarray(output_rows(plant, nc))
+    lam, V = np.linalg.eig(A)
+    CV, Vb = np.ascontiguousarray(output_rows(plant, nc) @ V), np.linalg.solve(V, b).astype(complex)
     generator = TurbulenceGenerator(spec, airspeed_mps, dt_s)
-    x = np.zeros(A.shape[0])
+    z = np.zeros(A.shape[0], dtype=complex)
     w_first = generator.value
     kept, gust = [], []
-    n_block = int(round(block_s / dt_s))
+    n_block = every * int(round(block_s / dt_s / every))
     n_total = int(round(duration_s / dt_s))
     done = 0
     while done < n_total:
         n = min(n_block, n_total - done)
         w = np.concatenate([[w_first], generator.block(n)])
         w_first, w = w[-1], w[:-1]          # w_g at the tick's start, held over the tick (ZOH)
-        out = np.empty((n, C.shape[0]))
-        _run(np.ascontiguousarray(A), b, C, w, x, out)
-        t = (done + 1 + np.arange(n)) * dt_s
-        sel = (t >= discard_s) & (np.arange(done + 1, done + n + 1) % every == 0)
-        kept.append(out[sel])
-        gust.append(w[sel])
+        out = np.empty((n // every, CV.shape[0]))
+        _run_modal(lam.astype(complex), Vb, CV, w, z, every, out)
+        t = (done + every * (1 + np.arange(n // every))) * dt_s
+        kept.append(out[t >= discard_s])
+        gust.append(w[every - 1::every][t >= discard_s])
         done += n
     y, g = np.vstack(kept), np.concatenate(gust)
     result = {name: dict(zip(("rms", "stat_error_1sigma"), batch_rms(y[:, k]))) for k, name in enumerate(GLA_OUTPUTS)}
     result["gust_mps"] = dict(zip(("rms", "stat_error_1sigma"), batch_rms(g)))
+    result["record_s"] = float(duration_s - discard_s)
     return result
