@@ -115,3 +115,12 @@ def test_run_closed_loop_records_every_nth_tick(model):
     assert np.array_equal(sparse.tip_twist_rad, full.tip_twist_rad[9::10]) and sparse.info["ticks"] == 50
     with pytest.raises(ValueError, match="record_every"):
         run_closed_loop(Simulator(model, dt_s=DT), ctrl, 0.01, 36.0, record_every=0)
+
+
+def test_design_speed_option_refuses_bad_lists():
+    from wing_sim.cli.control import _speeds
+
+    assert _speeds("40,30") == [30.0, 40.0]
+    for bad in ("30,x", "30,30", "-5", "nan"):
+        with pytest.raises(ValueError, match="--speed"):
+            _speeds(bad)
