@@ -15,73 +15,17 @@ A run stops early (valid = False, with the reason) when the state leaves the val
 """
 from __future__ import annotations
 
-import csv
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from wing_sim.disturbances.gust_input import GustInput
+from wing_sim.dynamics.history import TimeHistory
 from wing_sim.dynamics.simulator import Simulator, ValidityLimits
 
 __all__ = ["TimeHistory", "simulate"]
-
-
-@dataclass
-class TimeHistory:
-    """A sampled run (SI units). Arrays have one row per sample; `info` records how it was made."""
-
-    time_s: np.ndarray
-    eta: np.ndarray
-    eta_d: np.ndarray
-    x_a: np.ndarray
-    airspeed_mps: np.ndarray
-    flap_rad: np.ndarray
-    tip_deflection_m: np.ndarray
-    tip_twist_rad: np.ndarray
-    tip_deflection_rate_mps: np.ndarray
-    tip_twist_rate_rad_s: np.ndarray
-    mode_names: tuple[str, ...]
-    valid: bool = True
-    reason: str = ""
-    info: dict = field(default_factory=dict)
-    gust_mps: np.ndarray | None = None  # vertical gust velocity w_g at the samples, m/s
-    root_bending_moment_nm: np.ndarray | None = None  # EI v''(0), N m (Simulator.root_loads)
-
-    def columns(self) -> dict[str, np.ndarray]:
-        """Named 1-D columns: time, airspeed, tip outputs, gust velocity and root bending moment (when
-        recorded), flaps, modal amplitudes and rates, each name ending in its unit as in `wing-sim bag csv`
-        (bending_1_m, bending_1_rate_mps, torsion_1_rad, ...)."""
-        cols = {"time_s": self.time_s, "airspeed_mps": self.airspeed_mps,
-                "tip_deflection_m": self.tip_deflection_m, "tip_twist_rad": self.tip_twist_rad,
-                "tip_deflection_rate_mps": self.tip_deflection_rate_mps, "tip_twist_rate_rad_s": self.tip_twist_rate_rad_s}
-        for name in ("gust_mps", "root_bending_moment_nm"):
-            if getattr(self, name) is not None:
-                cols["gust_velocity_mps" if name == "gust_mps" else name] = getattr(self, name)
-        for f in range(self.flap_rad.shape[1]):
-            cols[f"flap_{f + 1}_rad"] = self.flap_rad[:, f]
-        units = [("m", "mps") if name.startswith("bending_") else ("rad", "rad_s") for name in self.mode_names]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_{units[k][0]}"] = self.eta[:, k]
-        for k, name in enumerate(self.mode_names):
-            cols[f"{name}_rate_{units[k][1]}"] = self.eta_d[:, k]
-        return cols
-
-    def save(self, path: str) -> None:
-        """Write .csv (columns above, with a header) or .npz (columns plus x_a and info)."""
-        cols = self.columns()
-        if str(path).endswith(".npz"):
-            np.savez_compressed(path, x_a=self.x_a, mode_names=np.array(self.mode_names), valid=self.valid,
-                                reason=self.reason, info=np.array(repr(self.info)), **cols)
-        elif str(path).endswith(".csv"):
-            with open(path, "w", newline="") as fh:
-                writer = csv.writer(fh)
-                writer.writerow(cols)
-                writer.writerows(np.column_stack(list(cols.values())).tolist())
-        else:
-            raise ValueError(f"output: expected a .csv or .npz file name, got {path!r}")
 
 
 def _constant(value) -> Callable[[float], object]:
@@ -177,8 +121,8 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
     stretches between kicks in compiled calls (`Simulator.record_gust`, the same arithmetic as
     tick-by-tick `step`s, validity checked on the samples); otherwise tick by tick."""
     dt = sim.dt_s
-    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], []
-    times, states, speeds, flap_log, w_log = logs
+    logs = [0.0], [sim.x.copy()], [float(speed(0.0))], [sim.actuator.beta.copy()], [], []
+    times, states, speeds, flap_log, w_log, turb_log = logs
     pending = list(kick_ticks)
     batched = getattr(speed, "constant", False) and getattr(flaps, "constant", False)
     k = 0
@@ -187,7 +131,7 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
             sim.kick(pending.pop(0)[1])
         U = float(speed((k + 0.5) * dt))
         if not w_log:
-            w_log.append(float(gust.series(0, U)[0]))
+            w_log.append(float(gust.series(0, U)[0])), turb_log.append(gust.turbulence_mps)
         if batched and k % every == 0 and sim.actuator.settled_on(np.asarray(flaps(0.0), float)):
             stop = min(n_ticks, pending[0][0] if pending else n_ticks, k + chunk_ticks)
             n = (stop - k) // every * every
@@ -197,6 +141,7 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
                 for j, row in enumerate(block):
                     times.append((k + (j + 1) * every) * dt), states.append(row), speeds.append(U)
                     flap_log.append(sim.actuator.beta.copy()), w_log.append(float(w[(j + 1) * every]))
+                    turb_log.append(float(gust.turbulence_series[(j + 1) * every]))
                 k += n
                 continue
         if not sim.step(U, flaps((k + 0.5) * dt), gust.pair(U)):
@@ -204,8 +149,11 @@ def _run_gust(sim: Simulator, n_ticks, every, speed, flaps, kick_ticks, gust: Gu
         k += 1
         if k % every == 0:
             times.append(sim.time_s), states.append(sim.x.copy()), speeds.append(U)
-            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps)
-    return _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
+            flap_log.append(sim.actuator.beta.copy()), w_log.append(sim.gust_mps), turb_log.append(gust.turbulence_mps)
+    history = _history(sim, times, states, speeds, flap_log, sim.valid, sim.reason, w_log[:len(times)])
+    if gust.turbulence is not None:
+        history.turbulence_mps = np.array(turb_log[:len(times)])
+    return history
 
 
 PROGRESS_INTERVAL_S = 1.0   # simulated time between on_progress calls of `simulate`
