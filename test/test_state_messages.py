@@ -1,6 +1,6 @@
-"""wing_sim.ros.state_messages: the per-tick messages, refilled in place, serialise to the same bytes
-as the conversions builders make anew, tick after tick (a real Simulator and SensorModel, rclpy's
-own serialiser; no ROS graph needed)."""
+"""wing_sim.ros.state_messages: the per-tick messages, CDR bytes from templates, are the bytes rclpy
+serialises for what the conversions builders make anew, tick after tick (a real Simulator and
+SensorModel, rclpy's own serialiser, its stale alignment padding zeroed; no ROS graph needed)."""
 import numpy as np
 from rclpy.serialization import serialize_message
 
@@ -41,9 +41,14 @@ def test_refilled_messages_serialise_like_the_builders_tick_after_tick():
         sim.step(airspeed, flaps, gust)
         st, reading = sim.state(), sensors.measure(sim)
         noise = sensors.noise if tick < 3 else SensorNoise()          # a live noise change: covariances follow
-        got = messages.fill(st, reading, noise, airspeed_mps=airspeed, airspeed_rate_mps2=rate,
-                            flap_command_rad=flaps, kick_mps=kick, gust_mps=gust)
+        got = messages.serialized(st, reading, noise, airspeed_mps=airspeed, airspeed_rate_mps2=rate,
+                                  flap_command_rad=flaps, kick_mps=kick, gust_mps=gust)
         want = built(st, reading, noise, n_bending, span_m, airspeed, rate, flaps, kick, gust)
         assert sorted(name for name, _ in got) == sorted(want)      # the order is the node's publishing order
-        for name, msg in got:
-            assert serialize_message(msg) == serialize_message(want[name]), (tick, name)
+        templates = {e.name: t for e, t in messages.raw.templates.items()}
+        for name, data in got:
+            theirs = bytearray(serialize_message(want[name]))
+            for start, end in templates[name].padding:     # rclpy leaves stale memory in the padding
+                theirs[start:end] = bytes(end - start)
+            assert data == bytes(theirs), (tick, name)
+        assert messages.clock(st.time_s)[4:12] == serialize_message(cv.clock_msg(st.time_s))[4:12]
