@@ -460,7 +460,7 @@ class WingSimNode(Node):
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
             self._publish_state(st, kick, reading)
         if self._clock_pub is not None:
-            self._clock_pub.publish(cv.clock_msg(st.time_s))
+            self._clock_pub.publish(self._state_messages.clock(st.time_s))
         rate = self._values["shape_rate_hz"]
         if rate > 0 and self._ticks % max(1, round(self._values["rate_hz"] / rate)) == 0:
             s_m, v_m, _ = sim.shape(int(self._values["shape_points"]))
