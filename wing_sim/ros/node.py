@@ -42,11 +42,11 @@ from std_srvs.srv import SetBool, Trigger
 from wing_sim.control.sensors import SensorModel
 from wing_sim.disturbances.discrete import OneMinusCosineGust
 from wing_sim.disturbances.gust_input import GustInput
-from wing_sim.realtime.backpressure import RecorderProgress
+from wing_sim.realtime.backpressure import DEFAULT_MATCH_PATIENCE_S, MatchWait, RecorderProgress
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
 from wing_sim.realtime.command_line import command_line
 from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_finite, status
-from wing_sim.realtime.inputs import InputCounters, SequenceGaps, check_airspeed, check_flaps, check_gust, slew
+from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.instance import NodeInstance
 from wing_sim.realtime.lockstep import Lockstep
 from wing_sim.realtime.pacing import ExecutorPoll, Pacer, RingStats, set_realtime_priority, set_thread_priority
@@ -64,8 +64,9 @@ from wing_sim.realtime.parameters import (
     validate_parameters,
 )
 from wing_sim.realtime.rerun_recording import RerunRecording
+from wing_sim.realtime.sequence import SequenceGaps
 from wing_sim.realtime.timing_log import TimingLog
-from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, take_commands
+from wing_sim.ros.commands import MAX_TAKE_PER_CALL, PolledGroup, WakingWhen, take_commands
 from wing_sim.ros.parameters import declare_parameters, parameter_values
 from wing_sim.ros.state_messages import StateMessages
 from wing_sim_msgs_py import conversions as cv
@@ -113,7 +114,8 @@ class WingSimNode(Node):
         self._reset_inputs()
         self._model_changed()
 
-        self._pub = {e.name: self.create_publisher(cv.message_class(e.type), e.name, qos.profile(e))
+        self._pub = {e.name: self.create_publisher(cv.message_class(e.type), e.name, qos.profile(e),
+                                                   event_callbacks=qos.publisher_events())
                      for e in topics.PUBLICATIONS if e is not topics.CLOCK}
         self._clock_pub = None
         self._set_clock_publisher(values["publish_clock"])
@@ -126,22 +128,32 @@ class WingSimNode(Node):
              self._on_control_surfaces, "dropped_flaps", SequenceGaps()),
             (self.create_subscription(Float64, topics.GUST.name, self._on_gust, qos.profile(topics.GUST),
                                       callback_group=polled), self._on_gust, "dropped_gust", SequenceGaps())]
-        # a controller's stamped commands wake the executor (lockstep waits on them) and are also taken
-        # at every tick (paced ticks serve the executor only every EXECUTOR_POLL_S); who takes a message
-        # first applies it, so sequence gaps mean nothing here (None: not counted, as before)
-        stamped = self.create_subscription(JointState, topics.CONTROL_SURFACES_STAMPED.name,
-                                           self._on_control_surfaces_stamped, qos.profile(topics.CONTROL_SURFACES_STAMPED))
-        self._commands.append((stamped, self._on_control_surfaces_stamped, None, None))
+        # a controller's stamped commands are taken with the polled ones at every tick (paced ticks serve
+        # the executor only every EXECUTOR_POLL_S; a catch-up tick applies the newest one); in lockstep
+        # they also wake the executor (the wait for the answer ends on its arrival). Not waited on
+        # otherwise: a command ready at every poll would be the executor's first pick each time and
+        # starve the services. Both paths count the sequence gaps (one SequenceGaps).
+        stamped_gaps = SequenceGaps()
+        stamped = self.create_subscription(
+            JointState, topics.CONTROL_SURFACES_STAMPED.name,
+            lambda msg, info: self._count_gap(stamped_gaps, "dropped_flaps", info, self._on_control_surfaces_stamped, msg),
+            qos.profile(topics.CONTROL_SURFACES_STAMPED), event_callbacks=qos.subscription_events(),
+            callback_group=WakingWhen(lambda: self._values["lockstep"]))
+        self._commands.append((stamped, self._on_control_surfaces_stamped, "dropped_flaps", stamped_gaps))
+        self._stamped = stamped
         self._recorders = RecorderProgress()
+        self._match_wait = MatchWait()
         self.create_subscription(cv.message_class(topics.RECORDER_PROGRESS.type), topics.RECORDER_PROGRESS.name,
-                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS))
+                                 self._on_recorder_progress, qos.profile(topics.RECORDER_PROGRESS),
+                                 event_callbacks=qos.subscription_events())
         service_qos = qos.profile("service")
         self.create_service(Trigger, topics.RESET.name, self._on_reset, qos_profile=service_qos)
         self.create_service(SetBool, topics.PAUSE.name, self._on_pause, qos_profile=service_qos)
         self.create_service(Trigger, topics.KICK.name, self._on_kick, qos_profile=service_qos)
         self.create_service(Trigger, topics.TRIGGER_GUST.name, self._on_trigger_gust, qos_profile=service_qos)
         self.create_subscription(cv.message_class(topics.DIAGNOSTICS.type), topics.DIAGNOSTICS.name,
-                                 self._on_diagnostics, qos.profile(topics.DIAGNOSTICS))
+                                 self._on_diagnostics, qos.profile(topics.DIAGNOSTICS),
+                                 event_callbacks=qos.subscription_events())
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._diag_window = (time.monotonic(), self._sim.state().time_s)
         self.get_logger().info(
@@ -212,7 +224,8 @@ class WingSimNode(Node):
 
     def _set_clock_publisher(self, on: bool) -> None:
         if on and self._clock_pub is None:
-            self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK))
+            self._clock_pub = self.create_publisher(Clock, topics.CLOCK.name, qos.profile(topics.CLOCK),
+                                                    event_callbacks=qos.publisher_events())
         elif not on and self._clock_pub is not None:
             self.destroy_publisher(self._clock_pub)
             self._clock_pub = None
@@ -276,6 +289,13 @@ class WingSimNode(Node):
         (sequence gaps). What is left stays queued for the next call. Returns how many were taken."""
         return take_commands(self._commands, self.counters, limit, TAKE_BUDGET_PERIODS / self._values["rate_hz"])
 
+    def _count_gap(self, gaps: SequenceGaps, dropped: str, info, handler, msg) -> None:
+        """A command the executor took: count the messages lost before it (as take_commands), apply it."""
+        lost = gaps.observe(info.get("publication_sequence_number"))
+        if lost:
+            setattr(self.counters, dropped, getattr(self.counters, dropped) + lost)
+        handler(msg)
+
     def _refuse(self, what: str, kind: str, reason: str) -> None:
         getattr(self.counters, what)[kind] += 1
         self.get_logger().warning(f"refused {what} command ({reason}); last valid command kept "
@@ -328,11 +348,26 @@ class WingSimNode(Node):
         self._recorders.report(report.source, written, time.monotonic(), self._ticks)
 
     def _ticks_allowed(self, n: int, now: float) -> int:
-        """At most n ticks; when free running, no more than the recorders' window allows."""
+        """At most n ticks; when free running, none before the recorders' (and a lockstep
+        controller's) subscriptions have matched, and no more than the recorders' window allows."""
         if not self._pacer.free_running:
             return n
+        recorders, lockstep = self._recorders.recorders(now), bool(self._values["lockstep"])
+        patience = max(DEFAULT_MATCH_PATIENCE_S, self._values["lockstep_timeout_s"] if lockstep else 0.0)
+        if not self._match_wait.ready((recorders, lockstep), lambda: self._matched(recorders, lockstep), now, patience):
+            return 0
         room = self._recorders.allowed(self._ticks, now)
         return n if room is None else min(n, room)
+
+    def _matched(self, recorders: int, lockstep: bool) -> bool:
+        """Writer-side matching: every per-tick publisher has a subscription per recorder heard; in
+        lockstep the controller's sensor topics have a subscriber and its command publisher is seen."""
+        per_tick = [self._pub[e.name] for e in topics.PER_TICK_TOPICS if e.name in self._pub]
+        if any(p.get_subscription_count() < recorders for p in per_tick):
+            return False
+        sensors = (topics.TIP_IMU, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
+        return not lockstep or (self._stamped.get_publisher_count() > 0
+                                and all(self._pub[e.name].get_subscription_count() > 0 for e in sensors))
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
@@ -425,13 +460,13 @@ class WingSimNode(Node):
         if self._ticks % self._values["state_decimation"] == 0 or self._error:
             self._publish_state(st, kick, reading)
         if self._clock_pub is not None:
-            self._clock_pub.publish(cv.clock_msg(st.time_s))
+            self._clock_pub.publish(self._state_messages.clock(st.time_s))
         rate = self._values["shape_rate_hz"]
         if rate > 0 and self._ticks % max(1, round(self._values["rate_hz"] / rate)) == 0:
             s_m, v_m, _ = sim.shape(int(self._values["shape_points"]))
             self._pub[topics.WING_SHAPE.name].publish(cv.wing_shape_msg(st.time_s, s_m, v_m))
-        if self._rerun is not None:
-            self._rerun.log_sim_state(st)    # buffered; draws the 3D wing at its own rate
+        if self._rerun is not None:          # buffered; draws the 3D wing at its own rate
+            self._rerun_recording.log_tick(st, sim.gust_mps, self._gust_input)
         if self.timing is not None:
             self.timing.step_s.append(step_s)
             self.timing.step_cpu_s.append(step_cpu_s)
@@ -468,6 +503,7 @@ class WingSimNode(Node):
             "overruns": self._pacer.overruns, "schedule_resyncs": self._pacer.resyncs,
             "recorders": self._recorders.recorders(now), "recorder_waits": self._recorders.waits,
             "stale_recorders": self._recorders.stale_recorders,
+            "match_wait_max_s": round(self._match_wait.waited_s, 3), "match_wait_gave_up": self._match_wait.gave_up,
             "paused": self._paused, "model_valid": self._error is None, "error": self._error or "",
             "airspeed_mps": self._airspeed, "airspeed_command_mps": self._airspeed_target,
             "linear_flutter_speed_mps": self._flutter_speed, "linear_divergence_speed_mps": self._divergence_speed,
