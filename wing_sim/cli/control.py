@@ -15,19 +15,35 @@ import numpy as np
 
 from wing_sim.cli.common import add_model_arguments, model_from_args, parse_range, print_json
 
-__all__ = ["add_arguments", "run"]
+__all__ = ["add_arguments", "run", "GLA_TURBULENCE", "GLA_ROOT_MOMENT_WEIGHT"]
+
+GLA_TURBULENCE = "dryden:sigma=1,length=533.4"
+GLA_ROOT_MOMENT_WEIGHT = 2e-8
+"""The gust-load-alleviation design of docs/control.md (1/(N m)^2): flap RMS about 0.1 rad at sigma = 1 m/s."""
 
 
 def add_arguments(parser) -> None:
     sub = parser.add_subparsers(dest="control_command", metavar="ACTION", required=True)
-    d = sub.add_parser("design", help="LQG flutter-suppression controller at one airspeed (.npz + .yaml)")
+    d = sub.add_parser("design", help="LQG flutter-suppression or gust-load-alleviation controller (.npz + .yaml)")
     add_model_arguments(d)
-    d.add_argument("--speed", type=float, default=36.0, help="design airspeed, m/s (default 36)")
+    d.add_argument("--objective", choices=("flutter", "gla"), default="flutter",
+                   help="flutter: the flutter-suppression weights (default); gla: gust-load alleviation, the "
+                        "turbulence filter in the plant and a root-bending-moment weight (defaults: --speed 25, "
+                        f"--turbulence {GLA_TURBULENCE}, --root-moment-weight {GLA_ROOT_MOMENT_WEIGHT:g}, "
+                        "no tip weights)")
+    d.add_argument("--speed", default=None, metavar="U[,U,...]",
+                   help="design airspeed, m/s (default 36; 25 for gla); several (e.g. 30,34,36,38,40): a gain-scheduled "
+                        "controller, the designs interpolated in airspeed")
+    d.add_argument("--turbulence", metavar="dryden:sigma=S,length=L", default=None,
+                   help="turbulence model whose shaping filter joins the design plant (Kalman process noise)")
+    d.add_argument("--root-moment-weight", type=float, default=None,
+                   help=f"LQR weight on the root bending moment, 1/(N m)^2 (default 0; {GLA_ROOT_MOMENT_WEIGHT:g} for gla)")
     d.add_argument("--rate", type=int, default=1000, help="controller rate = the node's rate_hz (default 1000)")
     d.add_argument("--schedule", choices=("dynamic_pressure", "none"), default="dynamic_pressure",
                    help="gain schedule: min(1, (U/U_design)^2) (default), or none (one fixed gain)")
-    d.add_argument("--twist-weight", type=float, default=100.0, help="LQR weight on tip twist, 1/rad^2")
-    d.add_argument("--deflection-weight", type=float, default=1.0, help="LQR weight on tip deflection, 1/m^2")
+    d.add_argument("--twist-weight", type=float, default=None, help="LQR weight on tip twist, 1/rad^2 (default 100; 0 for gla)")
+    d.add_argument("--deflection-weight", type=float, default=None,
+                   help="LQR weight on tip deflection, 1/m^2 (default 1; 0 for gla)")
     d.add_argument("--command-weight", type=float, default=1.0, help="LQR weight on the flap command, 1/rad^2")
     d.add_argument("--measurement-noise", type=float, nargs=4, default=None,
                    metavar=("ACC", "RATE_X", "RATE_Y", "MOMENT"),
@@ -50,24 +66,36 @@ def run(args) -> int:
 def _design(args) -> int:
     import yaml
 
+    from wing_sim.control.controller import ScheduledController
     from wing_sim.control.design import LQGWeights, design_lqg
+    from wing_sim.disturbances.turbulence import parse_turbulence
 
     if not str(args.output).endswith(".npz"):
         raise ValueError(f"--output: expected a .npz file name, got {args.output!r}")
-    if not (math.isfinite(args.speed) and args.speed > 0):
-        raise ValueError(f"--speed: must be a positive airspeed in m/s, got {args.speed}")
     if not 10 <= args.rate <= 10000:
         raise ValueError(f"--rate: must lie in 10..10000 Hz, got {args.rate}")
+    gla = args.objective == "gla"
+    pick = lambda value, flutter, gust: value if value is not None else (gust if gla else flutter)
+    speeds = _speeds(pick(args.speed, "36", "25"))
+    text = pick(args.turbulence, None, GLA_TURBULENCE)
+    turbulence = parse_turbulence(text) if text else None
     extra = {} if args.measurement_noise is None else {"measurement": tuple(args.measurement_noise)}
-    weights = LQGWeights(tip_deflection=args.deflection_weight, tip_twist=args.twist_weight,
-                         command=args.command_weight, **extra)
+    weights = LQGWeights(tip_deflection=pick(args.deflection_weight, 1.0, 0.0), tip_twist=pick(args.twist_weight, 100.0, 0.0),
+                         command=args.command_weight, root_bending_moment=pick(args.root_moment_weight, 0.0,
+                                                                                GLA_ROOT_MOMENT_WEIGHT), **extra)
     model = model_from_args(args)
-    ctrl = design_lqg(model, args.speed, 1.0 / args.rate, weights, schedule=args.schedule)
+    designs = [design_lqg(model, U, 1.0 / args.rate, weights, schedule=args.schedule if len(speeds) == 1 else "none",
+                          turbulence=turbulence) for U in speeds]
+    for d in designs:
+        d.info["objective"] = args.objective
+    ctrl = designs[0] if len(designs) == 1 else ScheduledController(designs)
     ctrl.save(args.output)
     summary = {"controller_file": str(args.output), "design_airspeed_mps": ctrl.design_airspeed_mps,
                "dt_s": ctrl.dt_s, "schedule": ctrl.schedule, "states": ctrl.n_states,
                "inputs": list(ctrl.input_names), "outputs": list(ctrl.output_names),
                "command_limit_rad": ctrl.command_limit_rad.tolist(), "weights": ctrl.weights, **ctrl.info}
+    if len(designs) > 1:
+        summary["design_airspeed_mps"] = list(speeds)
     yaml_path = str(Path(args.output).with_suffix(".yaml"))
     with open(yaml_path, "w") as fh:
         yaml.safe_dump(summary, fh, sort_keys=False)
@@ -75,9 +103,25 @@ def _design(args) -> int:
     if args.json:
         print_json(summary)
     else:
-        print(f"controller: {ctrl.n_states} states at {1 / ctrl.dt_s:g} Hz, designed at {ctrl.design_airspeed_mps:g} m/s "
+        print(f"controller: {ctrl.n_states} states at {1 / ctrl.dt_s:g} Hz, designed at {_fmt(ctrl.design_airspeed_mps)} m/s "
               f"({ctrl.schedule} schedule) -> {args.output}, {yaml_path}")
     return 0
+
+
+def _speeds(text: str) -> list[float]:
+    """'36' or '30,34,36' -> design airspeeds (m/s), positive, distinct."""
+    try:
+        speeds = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise ValueError(f"--speed: expected airspeeds in m/s separated by commas, got {text!r}") from None
+    if not all(math.isfinite(U) and U > 0 for U in speeds) or len(set(speeds)) != len(speeds):
+        raise ValueError(f"--speed: airspeeds must be positive, finite and distinct, got {text!r}")
+    return sorted(speeds)
+
+
+def _fmt(speeds) -> str:
+    """A design airspeed or a tuple of them as text."""
+    return ",".join(f"{U:g}" for U in np.atleast_1d(speeds))
 
 
 def _analyze(args) -> int:
@@ -87,6 +131,8 @@ def _analyze(args) -> int:
 
     ctrl = load_controller(args.controller)
     if args.schedule != "file":
+        if ctrl.schedule == "interpolated":
+            raise ValueError("--schedule: a gain-scheduled (interpolated) controller keeps its own schedule")
         ctrl.schedule = args.schedule
     speeds = parse_range(args.speeds)
     if np.any(speeds < 0):
@@ -100,7 +146,7 @@ def _analyze(args) -> int:
     if args.json:
         print_json(summary)
         return 0
-    print(f"controller {args.controller}: designed at {ctrl.design_airspeed_mps:g} m/s, schedule {ctrl.schedule}")
+    print(f"controller {args.controller}: designed at {_fmt(ctrl.design_airspeed_mps)} m/s, schedule {ctrl.schedule}")
     print(f"  open-loop flutter {summary['open_loop_flutter_speed_mps']:.2f} m/s, divergence "
           f"{summary['open_loop_divergence_speed_mps']:.2f} m/s")
     print(f"  closed loop stable over {summary['stable_intervals_mps']} m/s (absolute flutter speed "
@@ -145,7 +191,8 @@ def _summary(points, ctrl, open_loop, first_crossing) -> dict:
     bad_robust = [U for U, r in zip(speeds, robust) if not r]
     stable_points = [p for p, s in zip(points, stable) if s]
     return {
-        "controller": {"design_airspeed_mps": ctrl.design_airspeed_mps, "schedule": ctrl.schedule, "dt_s": ctrl.dt_s,
+        "controller": {"design_airspeed_mps": np.asarray(ctrl.design_airspeed_mps).tolist(), "schedule": ctrl.schedule,
+                       "dt_s": ctrl.dt_s,
                        "states": ctrl.n_states},
         "open_loop_flutter_speed_mps": open_loop.flutter_speed_mps,
         "open_loop_divergence_speed_mps": open_loop.divergence_speed_mps,
@@ -184,7 +231,7 @@ def _plots(points, ctrl, directory: Path, prefix: str) -> None:
     ax.axvline(0, color="k", lw=0.6)
     ax.set_xlabel("real part (1/s), s = ln(z)/dt")
     ax.set_ylabel("imaginary part (rad/s)")
-    ax.set_title(f"closed-loop root locus vs airspeed (design {ctrl.design_airspeed_mps:g} m/s, {ctrl.schedule})")
+    ax.set_title(f"closed-loop root locus vs airspeed (design {_fmt(ctrl.design_airspeed_mps)} m/s, {ctrl.schedule})")
     fig.colorbar(sc, label="airspeed (m/s)")
     fig.tight_layout()
     fig.savefig(directory / f"{prefix}root_locus.png", dpi=110)
