@@ -413,12 +413,18 @@ def test_a_recorder_starved_of_cpu_counts_exactly_what_it_lost(tmp_path, spawn_p
     assert lost is not None
     report = {t: (published[t], recorded.get(t, 0), lost.get(t, 0)) for t in published}
     print("published, recorded, counted lost per topic:", report)
+    custom = bag_custom_data(bag)
+    dropped = int(custom["wing_sim.dropped_messages"])
     for topic, (pub, rec, counted) in report.items():
-        assert pub - rec == counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
+        assert pub - rec >= counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
+    # what is missing and not counted lost upstream was dropped by the recorder's own full queue (a
+    # starved writer thread), counted there in all: every missing message is accounted for
+    assert sum(pub - rec - counted for pub, rec, counted in report.values()) == dropped, (report, dropped)
     assert lost["/wing_sim/tip_state"] > 0             # the starvation did make it lose state messages
-    assert int(bag_custom_data(bag)["wing_sim.lost_messages"]) == sum(lost.values())
+    assert int(custom["wing_sim.lost_messages"]) == sum(lost.values())
     gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
-    assert gaps["/clock"].missing == lost["/clock"]    # the stamps tell the same story
-    assert gaps["/wing_sim/tip_state"].missing == lost["/wing_sim/tip_state"]
+    for topic in ("/clock", "/wing_sim/tip_state"):     # the stamps tell the same story
+        assert gaps[topic].missing == published[topic] - recorded[topic], (topic, gaps[topic], report[topic])
     _, err = recorder.read_output()
+    assert f"{dropped} dropped by its full queue" in err, err
     assert f"{sum(lost.values())} lost before the recorder" in err

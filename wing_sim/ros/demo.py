@@ -81,11 +81,14 @@ class _TailWatch:
 
         self.final_s = None
         self.written_s = None
+        self.recorders = 0         # recorders the node says it hears (its /diagnostics)
 
         def on_diag(msg):
             for rec in cv.diagnostics_from_msg(msg):
                 if rec.values.get("paused") == "true" and "sim_time_s" in rec.values:
                     self.final_s = rec.number("sim_time_s")
+                if "recorders" in rec.values:
+                    self.recorders = int(rec.number("recorders"))
 
         def on_progress(msg):
             self.written_s = cv.recorder_progress_from_msg(msg).written_time_s
@@ -222,7 +225,7 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         deadline = time.monotonic() + 60.0
         while not (pause.service_is_ready() and kick.service_is_ready()
                    and driver.count_subscribers(fq(topics.TIP_STATE)) >= subscribers
-                   and (not record or driver.count_publishers(fq(topics.RECORDER_PROGRESS)) >= 1)
+                   and (not record or tail.recorders >= 1)      # the node hears the recorder: it waits for it
                    and driver.count_subscribers(fq(topics.DIAGNOSTICS)) >= subscribers - 1
                    and airspeed_pub.get_subscription_count() > 0):
             executor.spin_once(timeout_sec=0.05)

@@ -360,11 +360,14 @@ class WingSimNode(Node):
         return n if room is None else min(n, room)
 
     def _matched(self, recorders: int, lockstep: bool) -> bool:
-        """Writer-side matching: every per-tick publisher has a subscription per recorder heard; in
-        lockstep the controller's sensor topics have a subscriber and its command publisher is seen."""
-        per_tick = [self._pub[e.name] for e in topics.PER_TICK_TOPICS if e.name in self._pub]
-        if any(p.get_subscription_count() < recorders for p in per_tick):
-            return False
+        """Writer-side matching: every per-tick publisher has matched every subscription this node's
+        discovery knows of (and at least one per recorder heard: other subscribers, e.g. a driver's,
+        must not stand in for a recorder); in lockstep the controller's sensor topics have a
+        subscriber and its command publisher is seen."""
+        for e in topics.PER_TICK_TOPICS:
+            pub = self._pub.get(e.name)
+            if pub is not None and pub.get_subscription_count() < max(recorders, self.count_subscribers(pub.topic_name)):
+                return False
         sensors = (topics.TIP_IMU, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
         return not lockstep or (self._stamped.get_publisher_count() > 0
                                 and all(self._pub[e.name].get_subscription_count() > 0 for e in sensors))
