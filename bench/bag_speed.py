@@ -25,6 +25,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import add_labelled_result  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT)]
 
@@ -90,10 +93,7 @@ def main() -> int:
           f"{m['offline_real_time_factor']:.1f}x real time, --bag {m['bag_real_time_factor']:.1f}x; "
           f"bag/offline {m['ratio_wall']:.3f} (wall), {m['ratio_cpu']:.3f} (CPU); --bag "
           f"{m['bag_per_cpu_s']:.1f} simulated s per CPU s")
-    path = Path(args.results)
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[args.label] = result
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    add_labelled_result(args.results, args.label, result)
     return 0
 
 

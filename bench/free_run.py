@@ -20,6 +20,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import add_labelled_result  # noqa: E402
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -71,10 +74,7 @@ def main() -> int:
     m = result["median_real_time_factor"]
     print(f"{args.label}: before {m['before']:.2f}x, after {m['after']:.2f}x real time; after/before "
           f"{result['median_ratio_after_before']:.2f} (median of {len(ratios)} rounds)")
-    path = Path(args.results)
-    data = json.loads(path.read_text()) if path.exists() else {}
-    data[args.label] = result
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    add_labelled_result(args.results, args.label, result)
     return 0
 
 

@@ -55,3 +55,13 @@ def write_result(name: str, data: dict) -> Path:
     path = RESULTS / f"{name}.json"
     path.write_text(json.dumps({"machine": machine_info(), **data}, indent=2, default=float) + "\n")
     return path
+
+
+def add_labelled_result(path, label: str, result: dict) -> Path:
+    """Store `result` under `label` in the JSON file at `path` (other labels, e.g. a before/after
+    pair measured in separate runs, are kept) and return the path."""
+    path = Path(path)
+    data = json.loads(path.read_text()) if path.exists() else {}
+    data[label] = result
+    path.write_text(json.dumps(data, indent=1) + "\n")
+    return path
