@@ -388,7 +388,7 @@ def test_a_recorder_starved_of_cpu_counts_exactly_what_it_lost(tmp_path, spawn_p
     flight when SIGINT ends the recording: a loss after the last message that arrives cannot be seen
     by a sequence-gap counter. (SIGSTOP is not used: Fast DDS may drop a stopped reader's
     shared-memory port for good, after which nothing arrives at all.)"""
-    from wing_sim.bags.losses import bag_stamp_gaps, losses_from_custom_data
+    from wing_sim.bags.losses import bag_stamp_gaps, before_first_from_custom_data, losses_from_custom_data
     from wing_sim.bags.tools import bag_custom_data
 
     n = 20_000
@@ -415,16 +415,20 @@ def test_a_recorder_starved_of_cpu_counts_exactly_what_it_lost(tmp_path, spawn_p
     print("published, recorded, counted lost per topic:", report)
     custom = bag_custom_data(bag)
     dropped = int(custom["wing_sim.dropped_messages"])
+    before = before_first_from_custom_data(custom)    # published before the recorder's first message
+    print("published before the first message received, per topic:", before)
     for topic, (pub, rec, counted) in report.items():
-        assert pub - rec >= counted, f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
-    # what is missing and not counted lost upstream was dropped by the recorder's own full queue (a
-    # starved writer thread), counted there in all: every missing message is accounted for
-    assert sum(pub - rec - counted for pub, rec, counted in report.values()) == dropped, (report, dropped)
+        assert pub - rec >= counted + before[topic], f"{topic}: published {pub}, recorded {rec}, counted lost {counted}"
+    # what is missing and neither counted lost upstream nor published before the recorder's first
+    # message was dropped by the recorder's own full queue (a starved writer thread), counted there in
+    # all: every missing message is accounted for
+    assert sum(pub - rec - counted - before[t] for t, (pub, rec, counted) in report.items()) == dropped, \
+        (report, before, dropped)
     assert lost["/wing_sim/tip_state"] > 0             # the starvation did make it lose state messages
     assert int(custom["wing_sim.lost_messages"]) == sum(lost.values())
     gaps = bag_stamp_gaps(bag, ["/clock", "/wing_sim/tip_state"])
     for topic in ("/clock", "/wing_sim/tip_state"):     # the stamps tell the same story
-        assert gaps[topic].missing == published[topic] - recorded[topic], (topic, gaps[topic], report[topic])
+        assert gaps[topic].missing == published[topic] - recorded[topic] - before[topic], (topic, gaps[topic], report[topic])
     _, err = recorder.read_output()
     assert f"{dropped} dropped by its full queue" in err, err
     assert f"{sum(lost.values())} lost before the recorder" in err

@@ -25,9 +25,12 @@ import numpy as np
 from wing_sim.realtime.sequence import SequenceGaps
 
 __all__ = ["SequenceLosses", "header_stamp_ns", "StampGaps", "stamp_gaps", "bag_stamp_gaps",
-           "LOSS_KEY_PREFIX", "losses_from_custom_data"]
+           "LOSS_KEY_PREFIX", "losses_from_custom_data", "BEFORE_FIRST_KEY_PREFIX", "before_first_from_custom_data"]
 
 LOSS_KEY_PREFIX = "wing_sim.lost_messages."
+BEFORE_FIRST_KEY_PREFIX = "wing_sim.published_before_first."
+"""custom_data key prefix: per topic, messages its publishers had published before the first one
+the recorder got (the recording began later, or the first ones never reached it: not counted lost)."""
 """custom_data key of the per-topic count of messages lost upstream of the recorder (sequence gaps)."""
 
 _STAMP = struct.Struct("<iI")
@@ -70,6 +73,17 @@ class SequenceLosses:
 
     def lost_by_topic(self) -> dict[str, int]:
         return {name: g.lost for name, g in self.topics.items()}
+
+    def before_first_by_topic(self) -> dict[str, int]:
+        """{topic: numbers before the first message seen of each of its publishers}."""
+        return {name: g.before_first for name, g in self.topics.items()}
+
+
+def before_first_from_custom_data(custom_data: dict) -> dict[str, int]:
+    """{topic: messages published before the recorder's first one} from a bag's custom_data
+    ({} for a bag written without this count)."""
+    return {k[len(BEFORE_FIRST_KEY_PREFIX):]: int(v) for k, v in custom_data.items()
+            if k.startswith(BEFORE_FIRST_KEY_PREFIX)}
 
 
 def losses_from_custom_data(custom_data: dict) -> dict[str, int] | None:

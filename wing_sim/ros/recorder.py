@@ -45,7 +45,7 @@ from datetime import datetime
 from pathlib import Path
 
 from wing_sim import package_version
-from wing_sim.bags.losses import LOSS_KEY_PREFIX, SequenceLosses, header_stamp_ns
+from wing_sim.bags.losses import BEFORE_FIRST_KEY_PREFIX, LOSS_KEY_PREFIX, SequenceLosses, header_stamp_ns
 from wing_sim.realtime.parameters import RECORDED_PARAMETERS
 from wing_sim_msgs_py import topics
 
@@ -366,6 +366,8 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         for name, n in lost.items():
             writer.set_custom_data(LOSS_KEY_PREFIX + name, str(n))
         writer.set_custom_data("wing_sim.lost_messages", str(counts.gaps.total_lost))
+        for name, n in counts.gaps.before_first_by_topic().items():
+            writer.set_custom_data(BEFORE_FIRST_KEY_PREFIX + name, str(n))
         stats = writer.close()
         stats.lost = lost
         writer = None
