@@ -79,17 +79,21 @@ class SequenceLosses:
         return {name: g.before_first for name, g in self.topics.items()}
 
 
+def _per_topic(custom_data: dict, prefix: str) -> dict[str, int]:
+    """{topic: int} from the custom_data keys `prefix + topic`."""
+    return {k[len(prefix):]: int(v) for k, v in custom_data.items() if k.startswith(prefix)}
+
+
 def before_first_from_custom_data(custom_data: dict) -> dict[str, int]:
     """{topic: messages published before the recorder's first one} from a bag's custom_data
     ({} for a bag written without this count)."""
-    return {k[len(BEFORE_FIRST_KEY_PREFIX):]: int(v) for k, v in custom_data.items()
-            if k.startswith(BEFORE_FIRST_KEY_PREFIX)}
+    return _per_topic(custom_data, BEFORE_FIRST_KEY_PREFIX)
 
 
 def losses_from_custom_data(custom_data: dict) -> dict[str, int] | None:
     """{topic: messages lost upstream of the recorder} from a bag's custom_data; None if the bag
     carries no such count (not written by a loss-counting wing_sim_recorder)."""
-    out = {k[len(LOSS_KEY_PREFIX):]: int(v) for k, v in custom_data.items() if k.startswith(LOSS_KEY_PREFIX)}
+    out = _per_topic(custom_data, LOSS_KEY_PREFIX)
     return out if out or "wing_sim.lost_messages" in custom_data else None
 
 
