@@ -92,6 +92,9 @@ def test_gust_topic_and_trigger_and_refusal(context, spawn_python, node_cmd):  #
         assert probe.wait_for(lambda: probe.received["inputs"]
                               and cv.seconds(probe.received["inputs"][-1]) > t_fired + 1.5, 20.0)
         inputs = received(probe, "inputs", cv.applied_inputs_from_msg)
+        # /diagnostics comes at 1 Hz wall: wait for a status from after the trigger (and so after the
+        # refusals) instead of taking whatever came during the ~2 s run
+        assert probe.wait_for(lambda: probe.received["diag"] and cv.seconds(probe.received["diag"][-1]) > t_fired, 20.0)
         diag = [cv.diagnostics_from_msg(m) for m in list(probe.received["diag"])]
     finally:
         probe.close()
