@@ -114,6 +114,7 @@ class Simulator:
         self.x = np.zeros(model.n_states)
         self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
         self._flap_u = self._u[:3 * self.n_flaps]
+        self._n_flaps = self.actuator.n_flaps  # fixed with the model
         self._command = np.zeros(self.n_flaps)
         self._stability_speed = 0.0
         self._size_substeps(float(max_airspeed_mps))
@@ -267,6 +268,17 @@ class Simulator:
             fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
         return fractions
 
+    def _write_gust(self, column: np.ndarray, w0: float, w1: float, substeps: int) -> None:
+        """w_g (m/s) at the tick's 3 * substeps RK4 input points into column: held, or linear from w0 to w1."""
+        if w0 == w1:
+            column[:] = w0
+        elif substeps == 1:  # start, middle, end of the tick: three element writes cost less than two array calls
+            dw = w1 - w0  # the arithmetic of the branch below and of record_gust: w0 + dw * fraction
+            column[0], column[1], column[2] = w0 + dw * 0.0, w0 + dw * 0.5, w0 + dw * 1.0
+        else:  # linear within the tick, at the sub-step points
+            np.multiply(self._fractions_of(substeps), w1 - w0, out=column)
+            column += w0
+
     def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None, gust_mps=0.0) -> bool:
         """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators)
         and the vertical gust velocity gust_mps (m/s, up; one value held over the tick, or the values at
@@ -276,37 +288,40 @@ class Simulator:
         or non-finite flap array, non-finite gust) raises ValueError before anything changes. No-op while invalid.
         """
         self._check_command(airspeed_mps, flap_command_rad)
-        w0, w1 = self._gust_ends(gust_mps)
+        if gust_mps.__class__ is float and gust_mps == 0.0:  # no gust (the default; the node's without one):
+            w0 = w1 = gust_mps                                # no call, as before gust inputs existed
+        else:
+            w0, w1 = self._gust_ends(gust_mps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        act, h, k = self.actuator, self._h, self.stability.substeps
+        act, h, k, u, flap_u, flaps = self.actuator, self._h, self.stability.substeps, self._u, self._flap_u, self._n_flaps
         inputs = self._inputs.get(k)
         if inputs is None:
             inputs = self._inputs[k] = np.zeros((3 * k, self.kernel.n_inputs))
-        if self.n_flaps > 0 and act.settled_on(self._command):
-            inputs[:] = self.inputs()  # servos at rest on their commands: constant inputs
-        elif self.n_flaps > 0:  # actuator outputs at the start, middle and end of every sub-step
-            inputs[0] = self.inputs()
+        held = w0 == w1
+        if held:
+            u[self._gust_index] = w0  # w_g held over the tick: every input row filled from u below carries it
+        if flaps and act.settled_on(self._command):
+            act.inputs(flap_u)
+            inputs[:] = u  # servos at rest on their commands: constant inputs
+        elif flaps:  # actuator outputs at the start, middle and end of every sub-step
+            act.inputs(flap_u)
+            inputs[0] = u
             for j in range(k):
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 1] = self.inputs()
+                act.inputs(flap_u)
+                inputs[3 * j + 1] = u
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 2] = self.inputs()
+                act.inputs(flap_u)
+                inputs[3 * j + 2] = u
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
-        column = inputs[:, self._gust_index]
-        if w0 == w1:
-            column[:] = w0
-        elif k == 1:  # start, middle, end of the tick: three element writes cost less than two array calls
-            dw = w1 - w0  # the arithmetic of the branch below and of record_gust: w0 + dw * fraction
-            column[0], column[1], column[2] = w0 + dw * 0.0, w0 + dw * 0.5, w0 + dw * 1.0
-        else:  # linear within the tick, at the sub-step points
-            np.multiply(self._fractions_of(k), w1 - w0, out=column)
-            column += w0
+        if not (held and flaps):  # rows not filled from u (no flaps), or w_g varying within the tick
+            self._write_gust(inputs[:, self._gust_index], w0, w1, k)
         self.gust_mps = w1
         self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
