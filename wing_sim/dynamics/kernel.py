@@ -362,8 +362,12 @@ class FastRHS:
         """
         if airspeed_mps != self.airspeed_mps:
             self.set_airspeed(airspeed_mps)
-        if u.ndim == 1:
-            u = self._held_inputs(u, substeps)
+        if u.ndim == 1:  # _held_inputs inline: one Python call less per step on this hot path
+            held = self._held.get(substeps)
+            if held is None:
+                held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
+            held[:] = u
+            u = held
         elif u.shape != (3 * substeps, self.n_inputs):
             raise ValueError(f"u: expected ({self.n_inputs},) or ({3 * substeps}, {self.n_inputs}), got {u.shape}")
         _rk4(x, u, dt_s, substeps, self.ops, self.meta, self.index, self.work)
