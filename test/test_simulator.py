@@ -41,6 +41,16 @@ def test_api_and_exact_time():
     assert s[0] == 0.0 and s[-1] == 16.0 and v.shape == phi.shape == (9,)
 
 
+def test_the_stepper_keeps_fewer_than_30_instance_attributes():
+    """CPython 3.11 keeps an instance's attribute loads and stores on the fast shared-key path only while
+    its class's instances have fewer than 30 attributes; Simulator.step reads or writes ~30 of them per tick
+    (5ed2481 had 28 attributes, the gust input made 31). A count, not a timing: group new state instead."""
+    sim = Simulator.from_params(wing="hale", bending_modes=2, torsion_modes=2)
+    sim.step(20.0, np.zeros(sim.n_flaps), (0.1, 0.2))  # every cache a tick can fill
+    sim.shape(9), sim.root_loads(), sim.state()
+    assert len(vars(sim)) < 30, sorted(vars(sim))
+
+
 def test_kick_gives_the_tip_velocity_and_shape_matches_tip(hale):
     sim = Simulator(build_model(hale, 5, 5, nonlinear_stiffness=True, nonlinear_inertia=True))
     sim.kick(tip_velocity_mps=0.8)

@@ -97,7 +97,10 @@ class Simulator:
         self.stability_margin = float(stability_margin)
         self.kernel = FastRHS(model)  # the compiled right-hand side and RK4 of every run
         self._inputs: dict[int, np.ndarray] = {}
-        self._fractions: dict[int, np.ndarray] = {}  # RK4 input points of a tick, as fractions of dt_s
+        # at most 29 instance attributes: CPython 3.11 shares the attribute keys of instances (fast self.x
+        # loads and stores, ~30 per step) only below 30; the gust input had brought it to 31. Caches and
+        # rarely read operands are grouped (test_simulator checks the count).
+        self._cache: dict[tuple, object] = {}  # ("fractions", substeps), ("shape", n_points): see their users
         self._gust_index = model.gust_input
         self.gust_mps = 0.0  # the vertical gust velocity at the end of the last tick, m/s
         self.actuator = FlapActuator(model.model.flaps)
@@ -107,10 +110,9 @@ class Simulator:
         self._tip_phi, self._tip_theta = basis.tip_phi.copy(), basis.tip_theta.copy()
         zero = np.zeros(1)
         wing = model.model
-        self._root_moment = wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 2)[0]
-        self._root_shear = -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0]
-        self._root_torsion = wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0]
-        self._shapes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._root_modes = (wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 2)[0],   # moment
+                            -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0],  # shear
+                            wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0])  # torsion
         self.x = np.zeros(model.n_states)
         self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
         self._flap_u = self._u[:3 * self.n_flaps]
@@ -262,10 +264,10 @@ class Simulator:
 
     def _fractions_of(self, substeps: int) -> np.ndarray:
         """The 3 * substeps RK4 input points of a tick (start, middle, end of each sub-step), in units of dt_s."""
-        fractions = self._fractions.get(substeps)
+        fractions = self._cache.get(("fractions", substeps))
         if fractions is None:
             j = np.arange(substeps)
-            fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
+            fractions = self._cache["fractions", substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
         return fractions
 
     def _write_gust(self, column: np.ndarray, w0: float, w1: float, substeps: int) -> None:
@@ -466,14 +468,14 @@ class Simulator:
 
     def root_bending_moments(self, states: np.ndarray) -> np.ndarray:
         """Root bending moment EI v''(0) (N m) of each row of states (rows of n_states), as `root_loads`."""
-        return np.asarray(states)[:, :self._P] @ self._root_moment
+        return np.asarray(states)[:, :self._P] @ self._root_modes[0]
 
     def root_loads(self, x: np.ndarray | None = None) -> tuple[float, float, float]:
         """(shear N, bending moment N m, torsion N m) at the root, module docstring's convention."""
         x = self.x if x is None else x
         P, n = self._P, self._n
-        return (float(self._root_shear @ x[:P]), float(self._root_moment @ x[:P]),
-                float(self._root_torsion @ x[P:n]))
+        moment, shear, torsion = self._root_modes
+        return float(shear @ x[:P]), float(moment @ x[:P]), float(torsion @ x[P:n])
 
     def state(self) -> SimState:
         """A snapshot (copies of the arrays) of the current state."""
@@ -491,14 +493,14 @@ class Simulator:
         """Deformed elastic axis at n_points equally spaced stations: (s_m, v_m up, phi_rad nose up)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
             raise ValueError(f"n_points: must be an integer >= 2, got {n_points!r}")
-        cached = self._shapes.get(int(n_points))
+        cached = self._cache.get(("shape", int(n_points)))
         if cached is None:
             basis = self.model.structure.basis
             s = np.linspace(0.0, basis.length_m, int(n_points))
             cached = (s, bending_shapes(s, basis.length_m, basis.n_bending), torsion_shapes(s, basis.length_m, basis.n_torsion))
-            if len(self._shapes) > 8:
-                self._shapes.clear()
-            self._shapes[int(n_points)] = cached
+            if len(self._cache) > 16:
+                self._cache.clear()
+            self._cache["shape", int(n_points)] = cached
         s, phi, theta = cached
         P, n = self._P, self._n
         return s.copy(), phi @ self.x[:P], theta @ self.x[P:n]
