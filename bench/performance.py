@@ -23,7 +23,7 @@ Writes bench/results/performance.json and .md; `--compare FILE` prints this run 
 writes it to <name>_compare.md; `--steps-only` measures only the per-tick rows (performance_steps.json).
 `--ab TREE --ab-commit HASH` measures another tree's library (e.g. `git archive HASH | tar -x -C TREE`,
 flat pre-issue-13 layouts included) interleaved with this one: TREE's rows are written as the baseline
-(bench/results/performance_baseline.json) and this tree is compared against them (<name>_ab.md).
+(bench/results/performance_baseline.json) and this tree is compared against them (performance_steps_ab.json, .md).
 Run: .venv/bin/python bench/performance.py   (about 5 min on 2 cores; --quick for a shorter run)
 """
 from __future__ import annotations
@@ -484,6 +484,8 @@ def main() -> int:
     name = "performance_quick" if args.quick else "performance_steps" if args.steps_only else "performance"
     if args.self_check:
         name = "performance_self_agreement"
+    elif args.ab:
+        name = f"{name}_ab"  # this tree's rows of the interleaved run, beside the baseline
     path = write_result(name, data)
     if not args.steps_only:
         (RESULTS / f"{name}.md").write_text(markdown(data))
@@ -508,7 +510,7 @@ def main() -> int:
         print(f"written {args.ab_out} (the rows of {args.ab}, commit {args.ab_commit})")
         paired = paired_ratios(data["steps"], base["steps"])
         lines, _ = compare_rows(data["steps"], base["steps"], paired=paired)
-        reports.append((f"{name}_ab", f"This tree against {args.ab_commit or args.ab}, interleaved in one run",
+        reports.append((name, f"This tree against {args.ab_commit or args.ab}, interleaved in one run",
                         f"tree {args.ab}", base, lines, ratio_summary(data["steps"], base["steps"], paired)))
     if earlier:
         lines, _ = compare_rows(data["steps"], earlier.get("steps", []))
