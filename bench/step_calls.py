@@ -1,6 +1,7 @@
-"""Python work per `Simulator.step`: the profiled calls (Python functions and C functions) per tick.
+"""Python work per `Simulator.step`: the profiled calls (Python functions and C functions) and the
+bytecode instructions executed per tick.
 
-Counts what sys.setprofile sees in 200 steps (servos at rest, no gust unless given) of the models
+Counts what sys.setprofile sees in 200 steps (and sys.settrace's opcode events in 20) (servos at rest, no gust unless given) of the models
 bench/performance.py times, for the library on the path: this tree, or an earlier commit's (flat
 pre-issue-13 layout included) with `PYTHONPATH=TREE`. A deterministic count, not a timing: it shows
 where per-tick Python work was added or removed. Prints one line per model and gust input and, with
@@ -54,7 +55,25 @@ def calls_per_step(config, gust, steps: int = 200) -> dict:
     python = sum(v for k, v in counts.items() if k.startswith("py ")) / steps
     c = sum(v for k, v in counts.items() if k.startswith("c ")) / steps
     return {"python_calls": python, "c_calls": c, "calls": python + c,
-            "by_function": {k: v / steps for k, v in sorted(counts.items())}}
+            "by_function": {k: v / steps for k, v in sorted(counts.items())},
+            "bytecodes": _bytecodes(lambda: sim.step(*args))}
+
+
+def _bytecodes(fn, steps: int = 20) -> float:
+    """Bytecode instructions executed per call of fn (sys.settrace opcode events, every Python frame)."""
+    count = [0]
+
+    def trace(frame, event, arg):
+        frame.f_trace_opcodes, frame.f_trace_lines = True, False
+        if event == "opcode":
+            count[0] += 1
+        return trace
+
+    sys.settrace(trace)
+    for _ in range(steps):
+        fn()
+    sys.settrace(None)
+    return count[0] / steps
 
 
 def main() -> int:
@@ -72,7 +91,7 @@ def main() -> int:
                 continue
             rows.append({"P": config[0], "nonlinear": config[1], "aero": config[2], "gust": label, **r})
             print(f"{config[2]} P=Q={config[0]} nonlinear={config[1]} gust {label}: {r['python_calls']:.0f} Python + "
-                  f"{r['c_calls']:.0f} C calls per step = {r['calls']:.0f}")
+                  f"{r['c_calls']:.0f} C calls per step = {r['calls']:.0f}; {r['bytecodes']:.0f} bytecodes")
     if args.write:
         info = {**machine_info(), "library": str(Path(wing_sim.__file__).parent)}
         info["bench_commit"] = info.pop("git_commit", None)  # the measured library is LABEL's, not this tree's

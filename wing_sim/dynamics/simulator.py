@@ -114,8 +114,8 @@ class Simulator:
                             -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0],  # shear
                             wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0])  # torsion
         self.x = np.zeros(model.n_states)
-        self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
-        self._flap_u = self._u[:3 * self.n_flaps]
+        # the flap inputs (3F) first, then any further inputs; the w_g entry stays 0 outside advance/record
+        self._u = np.zeros(self.kernel.n_inputs)
         self._n_flaps = self.actuator.n_flaps  # fixed with the model
         self._command = np.zeros(self.n_flaps)
         self._stability_speed = 0.0
@@ -291,39 +291,34 @@ class Simulator:
         """
         self._check_command(airspeed_mps, flap_command_rad)
         if gust_mps.__class__ is float and gust_mps == 0.0:  # no gust (the default; the node's without one):
-            w0 = w1 = gust_mps                                # no call, as before gust inputs existed
+            gust, w1 = False, gust_mps                        # no call, and w_g = 0 comes with u's rows
         else:
-            w0, w1 = self._gust_ends(gust_mps)
+            gust, (w0, w1) = True, self._gust_ends(gust_mps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        act, h, k, u, flap_u, flaps = self.actuator, self._h, self.stability.substeps, self._u, self._flap_u, self._n_flaps
+        act, h, u, k = self.actuator, self._h, self._u, self.stability.substeps
         inputs = self._inputs.get(k)
         if inputs is None:
             inputs = self._inputs[k] = np.zeros((3 * k, self.kernel.n_inputs))
-        held = w0 == w1
-        if held:
-            u[self._gust_index] = w0  # w_g held over the tick: every input row filled from u below carries it
-        if flaps and act.settled_on(self._command):
-            act.inputs(flap_u)
-            inputs[:] = u  # servos at rest on their commands: constant inputs
-        elif flaps:  # actuator outputs at the start, middle and end of every sub-step
-            act.inputs(flap_u)
-            inputs[0] = u
+        if self._n_flaps and act.settled_on(self._command):
+            inputs[:] = act.inputs(u)  # servos at rest on their commands: constant inputs
+        elif self._n_flaps:  # actuator outputs at the start, middle and end of every sub-step
+            inputs[0] = act.inputs(u)
             for j in range(k):
                 act.advance(self._command, 0.5 * h)
-                act.inputs(flap_u)
-                inputs[3 * j + 1] = u
+                inputs[3 * j + 1] = act.inputs(u)
                 act.advance(self._command, 0.5 * h)
-                act.inputs(flap_u)
-                inputs[3 * j + 2] = u
+                inputs[3 * j + 2] = act.inputs(u)
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
-        if not (held and flaps):  # rows not filled from u (no flaps), or w_g varying within the tick
+        if gust:
             self._write_gust(inputs[:, self._gust_index], w0, w1, k)
+        elif not self._n_flaps:  # rows not filled from u: an earlier gust may be left in them
+            inputs[:, self._gust_index] = 0.0
         self.gust_mps = w1
         self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
@@ -352,15 +347,16 @@ class Simulator:
                 if not self.step(airspeed_mps, flap_command_rad, gust_mps):
                     return False
             return True
-        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
+        w = self._gust_ends(gust_mps)[0]
         if not self.valid or n_ticks < 1:
             return self.valid
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        self.gust_mps = float(self._u[self._gust_index])
-        self.kernel.step(self.x, U, self.inputs(), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self.gust_mps = w
+        self.kernel.step(self.x, U, self._inputs_with_gust(w), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self._u[self._gust_index] = 0.0
         self.ticks += n_ticks
         return self._check_validity()
 
@@ -372,14 +368,15 @@ class Simulator:
         outside the validity range (where the simulator is then held, like `step`).
         """
         U = float(airspeed_mps)
-        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
+        w = self._gust_ends(gust_mps)[0]
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        self.gust_mps = float(self._u[self._gust_index])
+        self.gust_mps = w
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
-        self.kernel.record(self.x, U, self.inputs(), every * self.dt_s, every * k, out)
+        self.kernel.record(self.x, U, self._inputs_with_gust(w), every * self.dt_s, every * k, out)
+        self._u[self._gust_index] = 0.0
         return self._keep_valid(out, every)
 
     def record_gust(self, gust_ticks_mps: np.ndarray, every: int, airspeed_mps: float) -> np.ndarray:
@@ -418,9 +415,15 @@ class Simulator:
         return out
 
     def inputs(self) -> np.ndarray:
-        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first."""
-        self.actuator.inputs(self._flap_u)
-        return self._u
+        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first,
+        w_g = 0 (a tick's gust goes into its input rows, not here)."""
+        return self.actuator.inputs(self._u)
+
+    def _inputs_with_gust(self, gust_mps: float) -> np.ndarray:
+        """`inputs()` with w_g = gust_mps held (m/s), for one compiled call; the caller sets it back to 0."""
+        u = self.actuator.inputs(self._u)
+        u[self._gust_index] = gust_mps
+        return u
 
     def _invalid_rows(self, rows: np.ndarray) -> int:
         """Index of the first row outside the validity range (or non-finite), len(rows) if none."""
