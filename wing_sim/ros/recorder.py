@@ -7,10 +7,11 @@ publisher's rmw serialized them (no re-serialization), and writes them with the 
 `mcap` package.
 
 Data path and its bounds:
-- executor thread: callback -> bounded queue (`queue_size` messages; when full the message is
-  dropped and counted, never buffered without bound). A callback takes every further message its
-  subscription already holds (`take_message` until empty) instead of one per executor pass: the
-  executor's per-message cost, not the file, limited the intake before (docs/recording.md);
+- executor thread: intake passes -> bounded queue (`queue_size` messages; when full a message is
+  dropped and counted, never buffered without bound). Whenever the executor hands a message over,
+  the pass takes every message every subscription already holds (`take_message` until empty) and
+  queues them as one batch; while messages flow the passes are BATCH_S apart. The executor's
+  per-wake-up cost, not the file, limited the intake before (docs/recording.md);
 - losses upstream of the queue (in DDS) are counted per topic from the publication sequence numbers
   of the message info (wing_sim.bags.losses.SequenceLosses) and written to custom_data
   (`wing_sim.lost_messages.<topic>`, total `wing_sim.lost_messages`) and the exit line;
@@ -29,7 +30,8 @@ Data path and its bounds:
   output path that cannot be created (missing or unwritable parent, a file as parent): exit 2.
 
 Message timestamps (bag/log time) are the rmw reception times (system clock, ns since the epoch), as
-`ros2 bag record` stores them; with `use_sim_time` they are the node's /clock time instead.
+`ros2 bag record` stores them; with `use_sim_time` they are the simulated time of the latest /clock
+received before the message (from the /clock messages recorded, else from rclpy's sim clock).
 """
 from __future__ import annotations
 
@@ -133,7 +135,10 @@ class BagWriter:
             raise ValueError(f"output: {self.path} exists already (a bag is never overwritten)")
         self.chunk_interval_s = float(chunk_interval_s)
         self.stats = WriterStats()
-        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
+        self._queue: queue.Queue = queue.Queue()   # unbounded: the bound is _capacity messages (put_batch)
+        self._capacity = int(queue_size)
+        self._queued = 0                            # messages queued, not yet taken by the writer thread
+        self._room_lock = threading.Lock()
         self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
         for key, value in (custom_data or {}).items():
             self._writer.set_custom_data(str(key), str(value))
@@ -155,13 +160,9 @@ class BagWriter:
         return self._error
 
     def _put_control(self, item) -> None:
-        """Queue a control item, waiting for room only while the writer thread is alive to make it."""
-        while self._thread.is_alive():
-            try:
-                self._queue.put(item, timeout=0.1)
-                return
-            except queue.Full:
-                continue
+        """Queue a control item (if the writer thread is alive to take it)."""
+        if self._thread.is_alive():
+            self._queue.put(item)
 
     def add_topic(self, name: str, msgtype: str, offered_qos: Sequence = ()) -> None:
         """Declare a topic before its first put (in queue order; `offered_qos`: rosbags Qos list)."""
@@ -174,15 +175,22 @@ class BagWriter:
     def put(self, name: str, t_ns: int, data: bytes) -> bool:
         """Queue one serialized message; False (and counted as dropped) if the queue is full or the
         writer has failed."""
+        return self.put_batch([(name, t_ns, data)]) == 1
+
+    def put_batch(self, messages: Sequence[tuple[str, int, bytes]]) -> int:
+        """Queue (name, t_ns, cdr_bytes) messages as one item (one queue operation for a whole intake
+        pass); as many as the queue has room for are taken, in order, the rest dropped and counted.
+        Returns how many were queued."""
         if self._error is not None:
-            self.stats.dropped += 1
-            return False
-        try:
-            self._queue.put_nowait(("msg", name, t_ns, data))
-            return True
-        except queue.Full:
-            self.stats.dropped += 1
-            return False
+            self.stats.dropped += len(messages)
+            return 0
+        with self._room_lock:
+            n = max(0, min(len(messages), self._capacity - self._queued))
+            self._queued += n
+        self.stats.dropped += len(messages) - n
+        if n:
+            self._queue.put([("msg", *m) for m in messages[:n]])
+        return n
 
     def progress_s(self) -> float | None:
         """Simulated time (s, header stamps) up to which every progress topic seen so far is written;
@@ -218,7 +226,12 @@ class BagWriter:
                     item = None
                 if item is self._STOP:
                     break
-                if item is not None:
+                if isinstance(item, list):     # a batch of ("msg", name, t_ns, data)
+                    with self._room_lock:
+                        self._queued -= len(item)
+                    for message in item:
+                        self._handle(message, typestore)
+                elif item is not None:
                     self._handle(item, typestore)
                 if time.monotonic() - last_flush >= self.chunk_interval_s:
                     self._flush_chunk()
@@ -330,17 +343,20 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
     node = None
     collector = RealtimeCollector()
     try:
+        clock_name = topics.fully_qualified(topics.CLOCK.name, node_name, namespace)
+        clock_from_bag = use_sim_time and any(s.name == clock_name for s in specs)   # times from the /clock it records
         node = rclpy.create_node(_RECORDER_NODE_NAME, context=context,
-                                 parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+                                 parameter_overrides=[Parameter("use_sim_time", value=use_sim_time and not clock_from_bag)])
         per_tick = {topics.fully_qualified(e.name, node_name, namespace) for e in topics.PER_TICK_TOPICS}
         writer = BagWriter(output, queue_size=queue_size, chunk_interval_s=chunk_interval_s,
                            custom_data={"wing_sim.ros.recorder": "wing_sim_recorder",
                                         "wing_sim.topics": ",".join(s.name for s in specs)},
                            progress_topics=[s.name for s in specs if s.name in per_tick])
-        clock = node.get_clock()
+        times = (_BagTimes(clock_name) if clock_from_bag else
+                 _BagTimes(None, node.get_clock()) if use_sim_time else _BagTimes(None))
+        intake = _Intake(node, writer, times, counts)
         for spec in specs:
-            _subscribe(node, writer, spec, conversions.message_class(spec.type),
-                       qos.profile("recording"), clock if use_sim_time else None, counts)
+            intake.subscribe(spec, conversions.message_class(spec.type), qos.profile("recording"))
         probe = _ParameterProbe(node, writer, node_name, namespace)
         progress = _ProgressReporter(node, writer, node_name, namespace) if any(s.name in per_tick for s in specs) else None
         executor = SingleThreadedExecutor(context=context)
@@ -350,16 +366,20 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         end = None if duration_s is None else time.monotonic() + duration_s
         collector.enter()     # no collector pause in the intake (wing_sim.realtime.collector)
         while not stop.is_set() and writer.failed is None and (end is None or time.monotonic() < end):
+            started = time.monotonic()
             executor.spin_once(timeout_sec=0.02)
+            taken = intake.drain()
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
             if progress is not None:
                 progress.poll()
             collector.idle(time.monotonic())
+            if taken:             # a stream is flowing: let a batch gather (one pass per BATCH_S)
+                stop.wait(max(0.0, BATCH_S - (time.monotonic() - started)))
         if counts.at_stop is None:
             counts.at_stop = counts.received
         if writer.failed is None:
-            _drain(executor, counts)
+            _drain(executor, intake, counts)
         for sub in list(node.subscriptions):
             node.destroy_subscription(sub)
         lost = counts.gaps.lost_by_topic()
@@ -467,39 +487,86 @@ class _Counts:
     gaps: SequenceLosses = field(default_factory=SequenceLosses)   # losses upstream, per topic
 
 
-_MAX_TAKE_PER_CALLBACK = 1000      # messages one callback takes before the executor serves the others
+_MAX_TAKE_PER_PASS = 1000     # messages taken from one subscription per intake pass
+BATCH_S = 0.005
+"""Wall seconds between intake passes while messages flow: each pass takes what every subscription
+holds by then (at 1 kHz about 5 ticks of messages), so the executor's per-wake-up cost (building
+its wait set: ~100 us of Python) is paid once per pass, not once per message. Far inside the
+window the free-running node keeps ahead of the progress reports (wing_sim.realtime.backpressure)."""
 
 
-def _subscribe(node, writer: BagWriter, spec: TopicSpec, msg_class, profile, sim_clock, counts: _Counts) -> None:
-    """Raw subscription writing (reception time, CDR bytes) into the writer; the topic is declared to
-    the writer (with the publishers' offered QoS) at its first message. Each callback also takes what
-    else the subscription holds (up to _MAX_TAKE_PER_CALLBACK), and counts sequence gaps."""
-    declared = [False]
-    holder: list = []
+class _BagTimes:
+    """The bag (log) time of each message: its rmw reception time (system clock, ns), or with
+    use_sim_time the simulated time of the latest /clock received before it: taken from the /clock
+    messages this recorder records (`clock_topic`), else from the node's ROS clock (`sim_clock`)."""
 
-    def accept(data, info) -> None:
-        t_ns = sim_clock.now().nanoseconds if sim_clock is not None else info["received_timestamp"]
-        counts.received += 1
-        counts.gaps.add(spec.name, info.get("publication_sequence_number"))
-        writer.put(spec.name, t_ns, data)
+    def __init__(self, clock_topic: str | None, sim_clock=None):
+        self.clock_topic = clock_topic
+        self.sim_clock = sim_clock
+        self.latest_ns = 0          # the latest /clock seen (0 before the first, as rclpy's clock)
 
-    def callback(data, info):
-        if not declared[0]:
-            writer.add_topic(spec.name, spec.type, _offered_qos(node, spec.name))
-            declared[0] = True
-        accept(data, info)
-        sub = holder[0]
-        for _ in range(_MAX_TAKE_PER_CALLBACK):
+    def stamp(self, batch: list) -> list[tuple[str, int, bytes]]:
+        """(name, t_ns, data) of the pass's (name, data, info) messages, in reception order."""
+        if self.clock_topic is None:
+            if self.sim_clock is None:
+                return [(name, info["received_timestamp"], data) for name, data, info in batch]
+            now = self.sim_clock.now().nanoseconds
+            return [(name, now, data) for name, data, _ in batch]
+        out = []
+        for name, data, _ in sorted(batch, key=lambda m: m[2]["received_timestamp"]):   # stable: per-topic order kept
+            if name == self.clock_topic:
+                self.latest_ns = header_stamp_ns(data) or self.latest_ns
+            out.append((name, self.latest_ns, data))
+        return out
+
+
+class _Intake:
+    """The recorder's raw subscriptions (CDR bytes as the publisher's rmw serialized them) and their
+    path to the writer. Whenever the executor hands one message over, the pass takes every message
+    every subscription already holds (`drain`: up to _MAX_TAKE_PER_PASS each), counts sequence
+    gaps per topic, declares each topic to the writer (with the publishers' offered QoS) at its
+    first message, and queues the pass as one batch, in reception order with its bag times."""
+
+    def __init__(self, node, writer: BagWriter, times: _BagTimes, counts: _Counts):
+        self._node, self._writer, self._times, self._counts = node, writer, times, counts
+        self._subs: list[tuple[TopicSpec, object]] = []
+        self._types: dict[str, str] = {}      # topic -> type, for the declaration at its first message
+        self._declared: set[str] = set()
+        self._batch: list = []
+
+    def subscribe(self, spec: TopicSpec, msg_class, profile) -> None:
+        def callback(data, info):
+            self._batch.append((spec.name, data, info))
+            self.drain()
+
+        self._types[spec.name] = spec.type
+        self._subs.append((spec, self._node.create_subscription(msg_class, spec.name, callback, profile, raw=True)))
+
+    def drain(self) -> int:
+        """Take what every subscription holds and queue it; returns how many messages were taken."""
+        batch = self._batch
+        for spec, sub in self._subs:
             with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, True)
-            if taken is None:
-                break
-            accept(*taken)
+                for _ in range(_MAX_TAKE_PER_PASS):
+                    taken = sub.handle.take_message(sub.msg_type, True)
+                    if taken is None:
+                        break
+                    batch.append((spec.name, *taken))
+        if not batch:
+            return 0
+        self._batch = []
+        counts = self._counts
+        counts.received += len(batch)
+        for name, _, info in batch:
+            counts.gaps.add(name, info.get("publication_sequence_number"))
+            if name not in self._declared:
+                self._writer.add_topic(name, self._types[name], _offered_qos(self._node, name))
+                self._declared.add(name)
+        self._writer.put_batch(self._times.stamp(batch))
+        return len(batch)
 
-    holder.append(node.create_subscription(msg_class, spec.name, callback, profile, raw=True))
 
-
-def _drain(executor, counts: _Counts, timeout_s: float = 5.0) -> None:
+def _drain(executor, intake: _Intake, counts: _Counts, timeout_s: float = 5.0) -> None:
     """Spin without waiting until no more messages are taken (or timeout_s): takes what the rmw had
     already delivered when the stop request came."""
     end = time.monotonic() + timeout_s
@@ -507,6 +574,7 @@ def _drain(executor, counts: _Counts, timeout_s: float = 5.0) -> None:
     while idle < 3 and time.monotonic() < end:
         before = counts.received
         executor.spin_once(timeout_sec=0.0)
+        intake.drain()
         idle = idle + 1 if counts.received == before else 0
 
 
