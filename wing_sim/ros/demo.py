@@ -45,7 +45,15 @@ from wing_sim.presets import params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 
-__all__ = ["AirspeedSchedule", "kick_times", "take_all", "fresh_outputs", "main"]
+__all__ = ["AirspeedSchedule", "kick_times", "take_all", "take_waiting", "fresh_outputs", "main"]
+
+AIRSPEED_STEP_MPS = 0.01
+"""The driver sends the scheduled airspeed rounded to this (a new command every ~32 ms of the ramp;
+the node slews between them at airspeed_slew_rate). At 0.001 m/s it sent one every ~3 ticks: each
+send and its intake by the node and the recorder cost more CPU than any other message of the run."""
+PASS_S = 0.005
+"""Wall seconds per pass of the driver's loop: each pass takes every tip_state and applied_inputs
+message that arrived since (one executor wake-up per pass, not per message)."""
 
 
 class AirspeedSchedule:
@@ -123,6 +131,21 @@ def take_all(subscription) -> None:
             callback(taken[0])
 
     subscription.callback = each
+
+
+def take_waiting(subscriptions) -> int:
+    """Take every message the subscriptions already hold (up to 1000 each) and hand each to its
+    callback, without an executor pass; returns how many were taken."""
+    n = 0
+    for sub in subscriptions:
+        for _ in range(1000):
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, False)
+            if taken is None:
+                break
+            sub.callback(taken[0])
+            n += 1
+    return n
 
 
 def fresh_outputs(out_dir: Path, bag: str, rrd: str) -> tuple[Path, Path, Path]:
@@ -208,9 +231,9 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         with lock:
             latest["airspeed"] = a.airspeed_mps
 
-    take_all(driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording")))
+    per_tick = [driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"))]
     tail = _TailWatch(driver, fq)
-    take_all(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
+    per_tick.append(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
     procs: dict[str, subprocess.Popen] = {}
@@ -241,14 +264,16 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         wall0 = time.monotonic()
         next_kick, last_cmd, last_print = 0, None, -10.0
         while True:
+            started = time.monotonic()
             executor.spin_once(timeout_sec=0.01)
+            take_waiting(per_tick)
             with lock:
                 t = latest["t"]
             if t >= duration_s:
                 break
             if procs["node"].poll() is not None:
                 raise RuntimeError(f"wing_sim_node exited with code {procs['node'].returncode}")
-            command = round(schedule(max(t, 0.0)), 3)
+            command = round(round(schedule(max(t, 0.0)) / AIRSPEED_STEP_MPS) * AIRSPEED_STEP_MPS, 6)
             if command != last_cmd:
                 airspeed_pub.publish(cv.airspeed_msg(command))
                 last_cmd = command
@@ -261,12 +286,14 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
                     print(f"demo: t = {t:5.1f} s  airspeed {latest['airspeed']:.2f} m/s"
                           f"  tip twist {np.degrees(latest['twist']):+6.2f} deg"
                           f"  tip deflection {latest['deflection']:+.3f} m", flush=True)
+            time.sleep(max(0.0, PASS_S - (time.monotonic() - started)))
         wall = time.monotonic() - wall0
         future = pause.call_async(SetBool.Request(data=True))
         executor.spin_until_future_complete(future, 10.0)
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
+            take_waiting(per_tick)
         if record:
             result["recorder_caught_up"] = tail.wait(executor, 30.0)
         result["wall_time_s"] = round(wall, 2)
