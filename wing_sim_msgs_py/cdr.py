@@ -143,13 +143,18 @@ class Template:
                 runs.append((i, o, 1))
         return runs
 
-    def fill(self, values, stamp_ns=None) -> np.ndarray:
-        """(N, size) uint8: N messages with the float64 values (N, n_values) and stamps (N,) int64 ns."""
+    def fill(self, values, stamp_ns=None, out: np.ndarray | None = None) -> np.ndarray:
+        """(N, size) uint8: N messages with the float64 values (N, n_values) and stamps (N,) int64 ns,
+        written into `out` if given (an (N, size) uint8 array whose rows are contiguous, e.g. the payload
+        column of wing_sim.bags.mcap_blocks.TickGroup records)."""
         values = np.asarray(values, dtype="<f8")
         if values.ndim != 2 or values.shape[1] != self.n_values:
             raise ValueError(f"values must be (N, {self.n_values}), got {values.shape}")
         n = values.shape[0]
-        out = np.empty((n, self.size), dtype=np.uint8)
+        if out is None:
+            out = np.empty((n, self.size), dtype=np.uint8)
+        elif out.shape != (n, self.size) or out.dtype != np.uint8 or out.strides[1] != 1:
+            raise ValueError(f"out must be ({n}, {self.size}) uint8 with contiguous rows, got {out.shape} {out.dtype}")
         out[:] = self.reference
         for first, offset, count in self._runs:
             out[:, offset:offset + 8 * count].view("<f8")[:] = values[:, first:first + count]

@@ -18,13 +18,14 @@ graph and the recorder stores them), custom_data keys and header stamps are the 
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
+from wing_sim.bags.mcap_blocks import BagFile, TickGroup
 from wing_sim.disturbances.gust_input import GustInput
 from wing_sim_msgs_py import cdr, layouts, topics
 
@@ -34,7 +35,9 @@ __all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_ba
 STATE_TOPICS = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
 
 
+@functools.cache
 def _typestore():
+    """The ROS 2 Jazzy typestore (one per process: its serializers are compiled at first use)."""
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_JAZZY)
@@ -111,89 +114,6 @@ def offered_qos() -> list:
                 QosLiveliness.AUTOMATIC, infinite, False)]
 
 
-class BagFile:
-    """A rosbag2 (MCAP, version 9) bag written from messages built with `rosbags_messages`."""
-
-    def __init__(self, path, custom_data: dict | None = None, store=None):
-        from rosbags.rosbag2 import StoragePlugin, Writer
-
-        self.path = Path(path)
-        if self.path.exists():
-            raise ValueError(f"--bag: {self.path} exists already (a bag is never overwritten)")
-        self.store = store or _typestore()
-        self.counts: dict[str, int] = {}
-        self._writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
-        for key, value in (custom_data or {}).items():
-            self._writer.set_custom_data(str(key), str(value))
-        self._writer.open()
-        self._connections: dict[str, tuple] = {}
-
-    def connection(self, topic: str, msgtype: str):
-        """The bag's connection of a topic (added at its first use)."""
-        conn = self._connections.get(topic)
-        if conn is None:
-            conn = self._connections[topic] = self._writer.add_connection(
-                topic, msgtype, typestore=self.store, offered_qos_profiles=offered_qos())
-            self.counts[topic] = 0
-        return conn
-
-    def write(self, topic: str, msgtype: str, t_ns: int, msg) -> None:
-        """Write a rosbags message (serialized by rosbags) at bag time t_ns (ns)."""
-        self.write_bytes(topic, msgtype, t_ns, bytes(self.store.serialize_cdr(msg, msgtype)))
-
-    def write_bytes(self, topic: str, msgtype: str, t_ns: int, data: bytes) -> None:
-        """Write an already serialized (CDR) message at bag time t_ns (ns)."""
-        self._writer.write(self.connection(topic, msgtype), int(t_ns), data)
-        self.counts[topic] += 1
-
-    def write_ticks(self, streams: list, stamps_ns: np.ndarray) -> None:
-        """Write N ticks of fixed-size messages, interleaved tick by tick: streams [(topic, msgtype,
-        (N, size) uint8 CDR messages)], bag times stamps_ns (N,). The MCAP message records of the
-        whole block are built with numpy and appended to rosbags' open chunk with its index entries
-        and counts (what rosbags' MCAP writer does per message); other storages: message by message."""
-        storage, n = getattr(self._writer, "storage", None), len(stamps_ns)
-        chunk = getattr(storage, "chunk", None)
-        if n == 0 or not all(hasattr(x, a) for x, a in ((storage, "channel_stats"), (chunk, "bio"), (chunk, "msgs"))):
-            for i, t_ns in enumerate(np.asarray(stamps_ns).tolist()):
-                for topic, msgtype, data in streams:
-                    self.write_bytes(topic, msgtype, t_ns, data[i].tobytes())
-            return
-        ts = np.asarray(stamps_ns, dtype=np.int64)
-        header = 1 + 8 + 2 + 4 + 8 + 8            # opcode, record length, channel id, sequence, log and publish time
-        sizes = [header + data.shape[1] for _, _, data in streams]
-        row = np.empty((n, sum(sizes)), dtype=np.uint8)
-        base, col = chunk.bio.tell(), 0
-        for (topic, msgtype, data), size in zip(streams, sizes):
-            conn = self.connection(topic, msgtype)
-            row[:, col] = 0x05
-            row[:, col + 1:col + 9].view("<u8")[:, 0] = size - 9
-            row[:, col + 9:col + 11].view("<u2")[:, 0] = conn.id
-            row[:, col + 11:col + 15] = 0
-            row[:, col + 15:col + 23].view("<i8")[:, 0] = ts
-            row[:, col + 23:col + 31].view("<i8")[:, 0] = ts
-            row[:, col + header:col + size] = data
-            chunk.msgs[conn.id].extend(zip(ts.tolist(), (base + col + row.shape[1] * np.arange(n)).tolist()))
-            storage.channel_stats[conn.id] += n
-            self._writer.counts[conn.id] += n
-            self.counts[topic] += n
-            col += size
-        chunk.bio.write(row.tobytes())
-        first, last = int(ts.min()), int(ts.max())
-        for owner in (storage, chunk):
-            owner.message_start_time = min(first, owner.message_start_time)
-            owner.message_end_time = max(last, owner.message_end_time)
-        self._writer.min_timestamp = min(first, self._writer.min_timestamp)
-        self._writer.max_timestamp = max(last, self._writer.max_timestamp)
-        if chunk.bio.tell() > 2**20:
-            storage.close_chunk()
-
-    def close(self, custom_data: dict | None = None) -> dict[str, int]:
-        for key, value in (custom_data or {}).items():
-            self._writer.set_custom_data(str(key), str(value))
-        self._writer.close()
-        return dict(self.counts)
-
-
 @dataclass(frozen=True)
 class RunInputs:
     """What a run applies, as functions of simulated time t (s) at the start of each tick: airspeed
@@ -243,61 +163,78 @@ def state_templates(m, n_bending: int, n_modes: int, n_flaps: int, span_m: float
             for e, msg in references.items()}
 
 
-_COLUMNS = ("time_s", "v", "phi", "v_d", "phi_d", "shear", "moment", "torsion", "airspeed", "rate", "kick", "gust")
-
-
 class _Block:
-    """The numbers of up to BLOCK_TICKS ticks, and the rosbags-serialized messages between them."""
+    """The numbers of up to BLOCK_TICKS ticks (column arrays per stretch) and the messages written after
+    some of its ticks (rosbags-serialized)."""
 
     def __init__(self):
-        self.rows: list[tuple] = []
-        self.eta, self.eta_d, self.command, self.flap, self.flap_rate = [], [], [], [], []
+        self.segments: list[dict] = []
+        self.pending: list[tuple] = []        # ticks stepped one by one, not yet in a segment
+        self.n = 0
         self.extras: dict[int, list] = {}
 
     def add(self, st, airspeed, rate, command, kick, gust) -> None:
         """One tick from its SimState."""
-        self.rows.append((st.time_s, st.tip_deflection_m, st.tip_twist_rad, st.tip_deflection_rate_mps,
-                          st.tip_twist_rate_rad_s, st.root_shear_n, st.root_bending_moment_nm, st.root_torsion_nm,
-                          airspeed, rate, kick, gust))
-        self.eta.append(st.eta), self.eta_d.append(st.eta_d), self.command.append(command)
-        self.flap.append(st.flap_rad), self.flap_rate.append(st.flap_rate_rad_s)
+        self.pending.append((st, airspeed, rate, command, kick, gust))
+        self.n += 1
+
+    def _segment_of_pending(self) -> None:
+        if not self.pending:
+            return
+        st = [p[0] for p in self.pending]
+        column = lambda k: np.array([p[k] for p in self.pending], dtype=float)     # noqa: E731
+        self.segments.append({
+            "time_s": np.array([s.time_s for s in st]),
+            "outputs": np.array([(s.tip_deflection_m, s.tip_twist_rad, s.tip_deflection_rate_mps, s.tip_twist_rate_rad_s,
+                                  s.root_shear_n, s.root_bending_moment_nm, s.root_torsion_nm) for s in st]),
+            "eta": np.array([s.eta for s in st]), "eta_d": np.array([s.eta_d for s in st]),
+            "airspeed": column(1), "rate": column(2), "command": np.array([p[3] for p in self.pending], dtype=float),
+            "flap": np.array([s.flap_rad for s in st]), "flap_rate": np.array([s.flap_rate_rad_s for s in st]),
+            "kick": column(4), "gust": column(5)})
+        self.pending = []
 
     def add_recorded(self, sim, first_tick: int, rows: np.ndarray, airspeed, command, kick, gust) -> None:
         """Ticks first_tick + 1.. from recorded states (rows of n_states), the outputs by the Simulator's
-        own tip/root_loads (as SimState has them); servos at rest, airspeed rate 0; kick on the first."""
-        n, dt = sim.model.structure.basis.n_modes, sim.dt_s
-        flap, flap_rate = sim.actuator.beta.copy(), sim.actuator.beta_t.copy()
-        for j, x in enumerate(rows):
-            self.rows.append(((first_tick + j + 1) * dt, *sim.tip(x), *sim.root_loads(x), airspeed, 0.0,
-                              kick if j == 0 else 0.0, gust[j]))
-            self.eta.append(x[:n]), self.eta_d.append(x[n:2 * n]), self.command.append(command)
-            self.flap.append(flap), self.flap_rate.append(flap_rate)
+        own `outputs` (as SimState has them); servos at rest, airspeed rate 0; kick on the first."""
+        self._segment_of_pending()
+        m, n = rows.shape[0], sim.model.structure.basis.n_modes
+        kicks = np.zeros(m)
+        kicks[0] = kick
+        tile = lambda v: np.broadcast_to(np.array(v, dtype=float), (m, np.size(v)))     # noqa: E731 (a copy)
+        self.segments.append({
+            "time_s": (first_tick + 1 + np.arange(m)) * sim.dt_s, "outputs": sim.outputs(rows),
+            "eta": rows[:, :n], "eta_d": rows[:, n:2 * n], "airspeed": np.full(m, float(airspeed)),
+            "rate": np.zeros(m), "command": tile(command), "flap": tile(sim.actuator.beta),
+            "flap_rate": tile(sim.actuator.beta_t), "kick": kicks, "gust": np.asarray(gust, dtype=float)[:m]})
+        self.n += m
 
-    def extra(self, topic: str, msgtype: str, data: bytes) -> None:
-        """A message written after the current tick's state messages."""
-        self.extras.setdefault(len(self.rows) - 1, []).append((topic, msgtype, data))
+    def extra(self, tick: int, topic: str, msgtype: str, data: bytes) -> None:
+        """A message written after the state messages of the block's tick `tick` (0-based)."""
+        self.extras.setdefault(tick, []).append((topic, msgtype, data))
 
-    def flush(self, bag: BagFile, names: dict, templates: dict, span_m: float) -> np.ndarray:
-        """Serialize and write the block's messages tick by tick; the (n, 5) tip history."""
-        if not self.rows:
+    def flush(self, bag: BagFile, group: TickGroup, templates: dict, span_m: float) -> np.ndarray:
+        """Serialize the block's state messages into `group` records and write them tick by tick with
+        the extra messages between; the (n, 5) tip history."""
+        self._segment_of_pending()
+        if not self.segments:
             return np.empty((0, 5))
-        c = dict(zip(_COLUMNS, np.array(self.rows).T))
-        values = {topics.TIP_STATE: layouts.tip_state_values(c["v"], c["phi"], c["v_d"], c["phi_d"]),
-                  topics.MODAL_STATE: layouts.modal_state_values(np.array(self.eta), np.array(self.eta_d)),
-                  topics.TIP_POSE: layouts.tip_pose_values(span_m, c["v"], c["phi"]),
-                  topics.ROOT_LOADS: layouts.root_loads_values(c["shear"], c["moment"], c["torsion"]),
-                  topics.APPLIED_INPUTS: layouts.applied_inputs_values(
-                      c["airspeed"], c["rate"], np.array(self.command), np.array(self.flap), np.array(self.flap_rate),
-                      c["kick"], c["gust"])}
+        c = {k: np.concatenate([s[k] for s in self.segments]) for k in self.segments[0]}
+        v, phi, v_d, phi_d, shear, moment, torsion = c["outputs"].T
+        values = (layouts.tip_state_values(v, phi, v_d, phi_d), layouts.modal_state_values(c["eta"], c["eta_d"]),
+                  layouts.tip_pose_values(span_m, v, phi), layouts.root_loads_values(shear, moment, torsion),
+                  layouts.applied_inputs_values(c["airspeed"], c["rate"], c["command"], c["flap"], c["flap_rate"],
+                                                c["kick"], c["gust"]))
         ns = cdr.stamps_ns(c["time_s"])
-        streams = [(names[e], e.type, templates[e].fill(values[e], ns)) for e in STATE_TOPICS]
+        records = group.records(ns)
+        for k, (e, vals) in enumerate(zip(STATE_TOPICS, values)):
+            templates[e].fill(vals, ns, out=group.payload(records, k))
         start = 0
         for i in sorted({*self.extras, len(ns) - 1}):      # ticks up to each one with extra messages
-            bag.write_ticks([(topic, msgtype, data[start:i + 1]) for topic, msgtype, data in streams], ns[start:i + 1])
+            bag.write_ticks(group, records[start:i + 1], ns[start:i + 1])
             for topic, msgtype, data in self.extras.get(i, ()):
-                bag.write_bytes(topic, msgtype, int(ns[i]), data)
+                bag.write_bytes(topic, msgtype, int(ns[i]), data, offered_qos())
             start = i + 1
-        tip = np.column_stack([c["time_s"], c["v"], c["phi"], c["v_d"], c["phi_d"]])
+        tip = np.column_stack([c["time_s"], v, phi, v_d, phi_d])
         self.__init__()
         return tip
 
@@ -328,53 +265,67 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
     span_m = float(sim.shape(2)[0][-1])
     basis = sim.model.structure.basis
     templates = state_templates(m, basis.n_bending, sim.state().eta.size, sim.n_flaps, span_m)
+    group = TickGroup([(bag.connection(names[e], e.type, offered_qos()), templates[e].size) for e in STATE_TOPICS])
     gust = inputs.gust if inputs.gust is not None and inputs.gust.active else None
     block, tips = _Block(), []
     previous = float(inputs.airspeed_mps(sim.time_s))
-    every = [e for e in (shape_every, diag_every) if e]
     end = sim.ticks + n_ticks
+
+    def extras(first: int, states: np.ndarray, airspeed: float) -> None:
+        """~/wing_shape and /diagnostics of the ticks first + 1.. whose states are the rows of `states`
+        (the last one the simulator's current state, valid or not; the others valid)."""
+        for j in range(states.shape[0]):
+            ticks = first + j + 1
+            shape, diag = shape_every and ticks % shape_every == 0, diag_every and ticks % diag_every == 0
+            if not (shape or diag):
+                continue
+            last = j == states.shape[0] - 1
+            st = SimpleNamespace(time_s=ticks * dt, ticks=ticks, valid=sim.valid if last else True,
+                                 reason=sim.reason if last else "")
+            at = block.n - states.shape[0] + j
+            if shape:
+                s_m, v_m, _ = sim.shape(int(shape_points), states[j])
+                block.extra(at, names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(
+                    layouts.wing_shape(m, st.time_s, s_m, v_m), topics.WING_SHAPE.type)))
+            if diag:
+                level, message, values = _diagnostic_values(sim, st, airspeed, flutter, divergence)
+                block.extra(at, names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, bytes(m.store.serialize_cdr(
+                    layouts.diagnostics(m, st.time_s, level, message, values, node_name), topics.DIAGNOSTICS.type)))
+
     while sim.ticks < end:
-        t0 = sim.time_s
+        first, t0 = sim.ticks, sim.time_s
         airspeed = float(inputs.airspeed_mps(t0))
         command = inputs.flap_command_rad(t0)
         command = np.zeros(sim.n_flaps) if command is None else np.asarray(command, float)
-        kick = kicks.get(sim.ticks, 0.0)
+        kick = kicks.get(first, 0.0)
         if kick:
             sim.kick(tip_velocity_mps=kick)
         if inputs.steady and sim.actuator.settled_on(command):
-            first = sim.ticks
-            stop = min([end, *(k for k in kicks if k > first), *((first // e + 1) * e for e in every)])
+            stop = min([end, first + BLOCK_TICKS - block.n, *(k for k in kicks if k > first)])
             if gust is not None:
                 gust.ticks = first
                 w = gust.series(stop - first, airspeed)
-                rows = sim.record_gust(w, 1, airspeed)
+                states = sim.record_gust(w, 1, airspeed)
                 w_end = w[1:]
             else:
-                rows = sim.record(stop - first, 1, airspeed)
+                states = sim.record(stop - first, 1, airspeed)
                 w_end = np.full(stop - first, sim.gust_mps)
-            block.add_recorded(sim, first, rows, airspeed, command, kick, w_end)
+            block.add_recorded(sim, first, states, airspeed, command, kick, w_end)
         else:
             if gust is not None:              # as the node: turbulence and 1-cos gusts on the simulator's clock
-                gust.ticks = sim.ticks
+                gust.ticks = first
                 sim.step(airspeed, command, gust.pair(airspeed))
             else:
                 sim.step(airspeed, command)
             block.add(sim.state(), airspeed, (airspeed - previous) / dt, command, kick, sim.gust_mps)
+            states = sim.x[None, :]
         previous = airspeed
-        st = sim.state()
-        if shape_every and st.ticks % shape_every == 0:
-            s_m, v_m, _ = sim.shape(int(shape_points))
-            block.extra(names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(
-                layouts.wing_shape(m, st.time_s, s_m, v_m), topics.WING_SHAPE.type)))
-        if diag_every and st.ticks % diag_every == 0:
-            level, message, values = _diagnostic_values(sim, st, airspeed, flutter, divergence)
-            block.extra(names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, bytes(m.store.serialize_cdr(
-                layouts.diagnostics(m, st.time_s, level, message, values, node_name), topics.DIAGNOSTICS.type)))
-        if len(block.rows) >= BLOCK_TICKS:
-            tips.append(block.flush(bag, names, templates, span_m))
-        if not st.valid:
+        extras(first, states, airspeed)
+        if block.n >= BLOCK_TICKS:
+            tips.append(block.flush(bag, group, templates, span_m))
+        if not sim.valid:
             break
-    tips.append(block.flush(bag, names, templates, span_m))
+    tips.append(block.flush(bag, group, templates, span_m))
     counts = bag.close({"wing_sim.dropped_messages": 0, "wing_sim.lost_messages": 0,
                         **{f"wing_sim.lost_messages.{t}": 0 for t in bag.counts}})
     st = sim.state()

@@ -449,6 +449,23 @@ class Simulator:
         return (float(self._tip_phi @ x[:P]), float(self._tip_theta @ x[P:n]),
                 float(self._tip_phi @ x[n:n + P]), float(self._tip_theta @ x[n + P:2 * n]))
 
+    def outputs(self, states: np.ndarray) -> np.ndarray:
+        """(N, 7) of each row of states (rows of n_states): `tip` (deflection m, twist rad, their rates
+        m/s, rad/s) then `root_loads` (shear N, bending moment N m, torsion N m). Summed term by term in
+        mode order, which here gives `tip`'s and `root_loads`' dot products bit for bit (a matrix
+        product would not: another summation order)."""
+        x = np.asarray(states, dtype=float)
+        P, n = self._P, self._n
+        out = np.empty((x.shape[0], 7))
+        for k, (first, vector) in enumerate(((0, self._tip_phi), (P, self._tip_theta), (n, self._tip_phi),
+                                             (n + P, self._tip_theta), (0, self._root_shear), (0, self._root_moment),
+                                             (P, self._root_torsion))):
+            column = x[:, first] * vector[0]
+            for j in range(1, vector.size):
+                column = column + x[:, first + j] * vector[j]
+            out[:, k] = column
+        return out
+
     def root_bending_moments(self, states: np.ndarray) -> np.ndarray:
         """Root bending moment EI v''(0) (N m) of each row of states (rows of n_states), as `root_loads`."""
         return np.asarray(states)[:, :self._P] @ self._root_moment
@@ -472,8 +489,9 @@ class Simulator:
             tip_deflection_rate_mps=tip[2], tip_twist_rate_rad_s=tip[3], root_shear_n=loads[0],
             root_bending_moment_nm=loads[1], root_torsion_nm=loads[2], valid=self.valid, reason=self.reason)
 
-    def shape(self, n_points: int = 33) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Deformed elastic axis at n_points equally spaced stations: (s_m, v_m up, phi_rad nose up)."""
+    def shape(self, n_points: int = 33, x: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Deformed elastic axis of state x (default: current) at n_points equally spaced stations:
+        (s_m, v_m up, phi_rad nose up)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
             raise ValueError(f"n_points: must be an integer >= 2, got {n_points!r}")
         cached = self._shapes.get(int(n_points))
@@ -486,7 +504,8 @@ class Simulator:
             self._shapes[int(n_points)] = cached
         s, phi, theta = cached
         P, n = self._P, self._n
-        return s.copy(), phi @ self.x[:P], theta @ self.x[P:n]
+        x = self.x if x is None else x
+        return s.copy(), phi @ x[:P], theta @ x[P:n]
 
 
 def __getattr__(name: str):
