@@ -221,3 +221,121 @@ def test_steady_run_in_compiled_stretches_writes_the_tick_by_tick_bag(tmp_path, 
     for name in a:
         for x, y in zip(*([msg for _, _, _, msg in read_messages(bags[s], [name])] for s in (False, True))):
             _same(x, y, name)
+
+
+def _mcap_file(bag):
+    return next(bag.glob("*.mcap"))
+
+
+def _mcap_messages(bag, log_time_order: bool) -> list:
+    """(topic, log time, publish time, sequence, data) of every message, read by the mcap package."""
+    from mcap.reader import make_reader
+
+    with _mcap_file(bag).open("rb") as fh:
+        return [(c.topic, m.log_time, m.publish_time, m.sequence, bytes(m.data))
+                for _, c, m in make_reader(fh).iter_messages(log_time_order=log_time_order)]
+
+
+def test_a_block_written_bag_reads_back_with_rosbags_and_mcap_as_the_rosbags_writers(tmp_path):
+    """run_to_bag's bag (state records written in numpy blocks, wing_sim.bags.mcap_blocks) against the
+    same messages written one by one by rosbags' own Writer (the recorder's): both readers (rosbags,
+    mcap) find every message of both bags in the same order with the same times, sequences and bytes;
+    the same schemas, channels (QoS metadata), statistics and metadata.yaml. 2.5 s at 1 kHz over kicks at
+    0 and 0.7 s, with turbulence (three chunks); each state topic's stamps are the unbroken 1 ms ticks."""
+    import yaml
+    from mcap.reader import make_reader
+    from mcap.stream_reader import StreamReader
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    from wing_sim.bags.writer import RunInputs, offered_qos, run_to_bag
+    from wing_sim.disturbances.gust_input import GustInput
+    from wing_sim.disturbances.turbulence import parse_turbulence
+    from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, build_simulator
+
+    sim = build_simulator({**PARAMETER_DEFAULTS, "initial_airspeed": 30.0})
+    ours, theirs = tmp_path / "ours" / "bag", tmp_path / "theirs" / "bag"
+    out = run_to_bag(ours, sim, 2.5, RunInputs(lambda t: 30.0, kicks=((0.0, 0.5), (0.7, -0.3)), steady=True,
+                                               gust=GustInput(sim.dt_s, parse_turbulence("dryden:sigma=1,seed=3"))),
+                     parameters={"wing": "hale"})
+    assert out["ticks"] == 2500
+
+    with Reader(ours) as reader, Writer(theirs, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+        for key, value in yaml.safe_load((ours / "metadata.yaml").read_text())[
+                "rosbag2_bagfile_information"]["custom_data"].items():
+            writer.set_custom_data(key, value)
+        types = {c.topic: c.msgtype for c in reader.connections}
+        conns = {c.id: writer.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest,
+                                             offered_qos_profiles=offered_qos()) for c in reader.connections}
+        rosbags_ours = []
+        for conn, t_ns, data in reader.messages():
+            rosbags_ours.append((conn.topic, t_ns, bytes(data)))
+            writer.write(conns[conn.id], t_ns, data)
+    with Reader(theirs) as reader:
+        rosbags_theirs = [(conn.topic, t_ns, bytes(data)) for conn, t_ns, data in reader.messages()]
+
+    in_file_order = _mcap_messages(ours, log_time_order=False)
+    assert in_file_order == _mcap_messages(theirs, log_time_order=False) == _mcap_messages(ours, log_time_order=True)
+    assert [(t, log, data) for t, log, _, _, data in in_file_order] == rosbags_ours == rosbags_theirs
+    assert all(log == pub and seq == 0 for _, log, pub, seq, _ in in_file_order)      # as rosbags writes them
+    assert len(in_file_order) == 5 * 2500 + 50 + 2                                    # state, shape 20 Hz, diagnostics 1 Hz
+
+    from wing_sim.bags.writer import rosbags_messages
+
+    store = rosbags_messages().store
+    by_topic: dict = {}
+    for topic, log, _, _, data in in_file_order:
+        by_topic.setdefault(topic, []).append(log)
+    for topic, logs in by_topic.items():
+        if topic.endswith(("tip_state", "modal_state", "tip_pose", "root_loads", "applied_inputs")):
+            assert logs == [k * 1_000_000 for k in range(1, 2501)], topic
+    for topic, log, _, _, data in in_file_order[:2000]:              # header stamps are the bag times
+        if topic != "/diagnostics":
+            stamp = store.deserialize_cdr(data, types[topic]).header.stamp
+            assert stamp.sec * 1_000_000_000 + stamp.nanosec == log
+
+    summaries = []
+    for bag in (ours, theirs):
+        with _mcap_file(bag).open("rb") as fh:
+            s = make_reader(fh).get_summary()
+        kinds = {}
+        for emit_chunks in (False, True):              # every record framed per the spec, read in file order
+            with _mcap_file(bag).open("rb") as fh:
+                kinds[emit_chunks] = [type(r).__name__ for r in StreamReader(fh, emit_chunks=emit_chunks).records]
+        summaries.append((
+            {i: (x.name, x.encoding, x.data) for i, x in s.schemas.items()},
+            {i: (c.topic, c.message_encoding, c.schema_id, yaml.safe_load(c.metadata["offered_qos_profiles"]))
+             for i, c in s.channels.items()},
+            (s.statistics.message_count, dict(s.statistics.channel_message_counts), s.statistics.message_start_time,
+             s.statistics.message_end_time, s.statistics.schema_count, s.statistics.channel_count),
+            yaml.safe_load((bag / "metadata.yaml").read_text()),
+            kinds[False].count("Message") == s.statistics.message_count,
+            kinds[True].count("Chunk") == kinds[True].count("ChunkIndex") == len(s.chunk_indexes),
+            kinds[True].count("MessageIndex") == sum(len(c.message_index_offsets) for c in s.chunk_indexes),
+            kinds[True][-1] == "Footer"))
+    assert summaries[0][:4] == summaries[1][:4]
+    assert summaries[0][4:] == summaries[1][4:] == (True, True, True, True)
+    assert len(summaries[0][2]) and summaries[0][2][0] == len(in_file_order)
+    with _mcap_file(ours).open("rb") as fh:
+        assert len(make_reader(fh).get_summary().chunk_indexes) >= 3
+    _check_message_indexes(ours, len(in_file_order))
+
+
+def _check_message_indexes(bag, n_messages: int) -> None:
+    """Every message index entry after a chunk points at a message record of its channel with its log
+    time, and the indexes cover every message once."""
+    import struct
+
+    from mcap.records import Chunk, MessageIndex
+    from mcap.stream_reader import StreamReader
+
+    seen, chunk = 0, None
+    with _mcap_file(bag).open("rb") as fh:
+        for record in StreamReader(fh, emit_chunks=True).records:
+            if isinstance(record, Chunk):
+                chunk = record.data
+            elif isinstance(record, MessageIndex):
+                for t_ns, offset in record.records:
+                    opcode, _, channel_id, _, log_time = struct.unpack_from("<BQHIQ", chunk, offset)
+                    assert (opcode, channel_id, log_time) == (0x05, record.channel_id, t_ns)
+                    seen += 1
+    assert seen == n_messages
