@@ -476,10 +476,10 @@ class Simulator:
         product would not: another summation order)."""
         x = np.asarray(states, dtype=float)
         P, n = self._P, self._n
+        moment, shear, torsion = self._root_modes
         out = np.empty((x.shape[0], 7))
         for k, (first, vector) in enumerate(((0, self._tip_phi), (P, self._tip_theta), (n, self._tip_phi),
-                                             (n + P, self._tip_theta), (0, self._root_shear), (0, self._root_moment),
-                                             (P, self._root_torsion))):
+                                             (n + P, self._tip_theta), (0, shear), (0, moment), (P, torsion))):
             column = x[:, first] * vector[0]
             for j in range(1, vector.size):
                 column = column + x[:, first + j] * vector[j]
