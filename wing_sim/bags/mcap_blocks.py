@@ -27,8 +27,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from mcap import records as mcap_records
-from mcap.data_stream import RecordBuilder
 
 __all__ = ["BagFile", "TickGroup", "MESSAGE_HEADER_BYTES", "CHUNK_BYTES"]
 
@@ -39,6 +37,14 @@ CHUNK_BYTES = 2**20
 """A chunk is closed once its records pass this size (rosbags: after the message that passes it)."""
 _MESSAGE, _MESSAGE_INDEX = 0x05, 0x07
 _NONE = (2**63 - 1, 0)          # (start, end) message times before the first message, as rosbags
+
+
+def _load_mcap() -> None:
+    """Import the mcap package's records and RecordBuilder into this module at first use: the model
+    library imports without mcap (test_import_layers), only writing a bag needs it."""
+    global mcap_records, RecordBuilder
+    from mcap import records as mcap_records
+    from mcap.data_stream import RecordBuilder
 
 
 def _dump(data) -> str:
@@ -102,6 +108,7 @@ class BagFile:
         rosbags layout it follows)."""
         from importlib.metadata import version
 
+        _load_mcap()
         self.path = Path(path)
         if self.path.exists():
             raise ValueError(f"--bag: {self.path} exists already (a bag is never overwritten)")
