@@ -94,6 +94,12 @@ class SensorModel:
         """Restart the noise sequence from the seed."""
         self._rng = np.random.default_rng(self.noise.seed)
 
+    def warm_up(self, airspeed_mps: float) -> None:
+        """Load the compiled right-hand side before a real-time loop starts (its first call in a
+        process costs 12-19 ms on this VM, measured as the first tick of the node); the noise
+        sequence and every later reading are unchanged."""
+        self.tip_acceleration(np.zeros(self._rhs.n_states), airspeed_mps, np.zeros(self._rhs.n_inputs))
+
     def tip_acceleration(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray) -> float:
         """v_tt at the tip (m/s^2) of state x at airspeed U with inputs u = [beta, beta_t, beta_tt (3F), w_g m/s]."""
         self._rhs.derivative(x, airspeed_mps, u, self._xdot)

@@ -603,6 +603,7 @@ class WingSimNode(Node):
                 self._dds_priority = max(1, priority - 1)
         self._raise_dds_threads()
         self._sim.warm_up()              # numba's code loaded now, not at the first tick
+        self._sensors.warm_up(self._airspeed)
         self._collector.enter()          # start-up heap frozen, no automatic collection in the loop
         self.gc_pauses.install()
         self._pacer.anchor(time.monotonic(), self._ticks)
