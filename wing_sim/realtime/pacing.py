@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-__all__ = ["ExecutorPoll", "Pacer", "RingStats", "set_realtime_priority", "set_thread_priority"]
+__all__ = ["ExecutorPoll", "Pacer", "RingStats", "set_realtime_priority", "set_thread_priority", "thread_count"]
 
 
 class Pacer:
@@ -141,6 +141,16 @@ def set_realtime_priority(priority: int) -> str | None:
 
 DDS_THREAD_PREFIX = "dds."
 """Fast DDS names its threads dds.udp.PORT, dds.shm.PORT, dds.shm.wdog, dds.ev.N, dds.asyn.N."""
+
+
+def thread_count() -> int:
+    """Threads of this process (Linux: the link count of /proc/self/task, ~4 us; 0 where unknown).
+    Cheap enough to ask once per status, so that `set_thread_priority` (0.6-2 ms: it reads every
+    thread's name) runs only when DDS may have started a thread."""
+    try:
+        return os.stat("/proc/self/task").st_nlink - 2
+    except OSError:
+        return 0
 
 
 def set_thread_priority(priority: int, prefix: str = DDS_THREAD_PREFIX) -> int:

@@ -49,7 +49,14 @@ from wing_sim.realtime.health import PacingMonitor, finite_or_none, state_is_fin
 from wing_sim.realtime.inputs import InputCounters, check_airspeed, check_flaps, check_gust, slew
 from wing_sim.realtime.instance import NodeInstance
 from wing_sim.realtime.lockstep import Lockstep
-from wing_sim.realtime.pacing import ExecutorPoll, Pacer, RingStats, set_realtime_priority, set_thread_priority
+from wing_sim.realtime.pacing import (
+    ExecutorPoll,
+    Pacer,
+    RingStats,
+    set_realtime_priority,
+    set_thread_priority,
+    thread_count,
+)
 from wing_sim.realtime.parameters import (
     PACING_PARAMETERS,
     PARAMETER_TABLE,
@@ -99,6 +106,7 @@ class WingSimNode(Node):
         self._lag_stats = RingStats()
         self._collector = RealtimeCollector()
         self._dds_priority = 0                        # SCHED_FIFO priority given to the DDS threads (0: none)
+        self._dds_threads_seen = -1                   # thread count when they were last looked at
         self.gc_pauses = GcPauses()                   # collections during run(), per diagnostics window
         self._pacer = Pacer(values["rate_hz"], values["real_time_factor"], values["max_catchup_ticks"])
         self._paused = bool(values["start_paused"])
@@ -665,8 +673,13 @@ class WingSimNode(Node):
     def _raise_dds_threads(self) -> None:
         """Under realtime_priority P the DDS threads of this process run SCHED_FIFO at P - 1: above
         every ordinary process, so that one holding a writer mutex the stepping thread waits for is
-        not preempted (priority inversion), and below the stepping thread."""
+        not preempted (priority inversion), and below the stepping thread. The threads are looked
+        at again only when their number changed (new participants start threads)."""
         if self._dds_priority:
+            count = thread_count()
+            if count == self._dds_threads_seen:
+                return
+            self._dds_threads_seen = count
             changed = set_thread_priority(self._dds_priority)
             if changed:
                 self.get_logger().info(f"{changed} DDS thread(s) put under SCHED_FIFO {self._dds_priority}")
