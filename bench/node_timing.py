@@ -115,18 +115,47 @@ def thread_usage() -> dict:
 
 
 def stall_sources(log, period_s: float) -> dict:
-    """Longest off-CPU time inside Simulator.step (wall - thread CPU), longest rest of a tick
-    (publishing: tick - step), longest gap between ticks beyond the period (done[i] - done[i-1] -
-    tick[i] - period: executor wait, wake-up), in ms; plus how many ticks had each over 1 ms."""
-    step, cpu, tick, done = (np.asarray(x) for x in (log.step_s, log.step_cpu_s, log.tick_s, log.done_s))
+    """Longest off-CPU time inside Simulator.step and inside the whole tick (wall - thread CPU:
+    preemption by the kernel, another thread or the hypervisor), longest rest of a tick (publishing:
+    tick - step), longest gap between ticks beyond the period (done[i] - done[i-1] - tick[i] -
+    period: executor, status, garbage collection, sleep and wake-up), in ms; plus how many ticks
+    had each over 1 ms; and `worst_lag`: what the tick with the largest lag was made of."""
+    step, cpu, tick, tick_cpu, done = (np.asarray(x) for x in (log.step_s, log.step_cpu_s, log.tick_s, log.tick_cpu_s,
+                                                               log.done_s))
     off_cpu = step - cpu
+    tick_off_cpu = tick - tick_cpu if tick_cpu.size == tick.size else np.zeros(0)
     publish = tick - step
     gap = np.diff(done) - tick[1:] - period_s if done.size > 1 else np.zeros(0)
     out = {}
-    for name, v in (("step_off_cpu", off_cpu), ("rest_of_tick", publish), ("between_ticks", gap)):
+    for name, v in (("step_off_cpu", off_cpu), ("tick_off_cpu", tick_off_cpu), ("rest_of_tick", publish),
+                    ("between_ticks", gap)):
         out[f"{name}_ms_max"] = round(1e3 * float(v.max()), 3) if v.size else None
         out[f"{name}_over_1ms"] = int((v > 1e-3).sum())
+    out["worst_lag"] = worst_lag(log, period_s, gap, tick_off_cpu)
     return out
+
+
+def worst_lag(log, period_s: float, gap, tick_off_cpu) -> dict:
+    """The tick with the largest lag: its lag, and the ticks that led up to it since the last tick
+    that was on time (lag < one period): how many, their summed wall time, summed off-CPU time and
+    summed gaps between them beyond the period (ms). Lag = what these add up to, so the split says
+    whether the stall was our code (wall on the CPU), preemption (off CPU) or the loop between ticks."""
+    done, scheduled = np.asarray(log.done_s), np.asarray(log.scheduled_s)
+    if done.size == 0:
+        return {}
+    lag = done - scheduled
+    i = int(np.argmax(lag))
+    j = i
+    while j > 0 and lag[j - 1] >= period_s:
+        j -= 1
+    tick = np.asarray(log.tick_s)
+    span = slice(j, i + 1)
+    gaps = gap[max(0, j - 1):i] if gap.size else np.zeros(0)
+    return {"lag_ms": round(1e3 * float(lag[i]), 3), "ticks_behind": i - j + 1,
+            "tick_wall_ms": round(1e3 * float(tick[span].sum()), 3),
+            "tick_off_cpu_ms": round(1e3 * float(tick_off_cpu[span].sum()), 3) if tick_off_cpu.size else None,
+            "between_ticks_ms": round(1e3 * float(np.clip(gaps, 0, None).sum()), 3),
+            "longest_between_ticks_ms": round(1e3 * float(gaps.max()), 3) if gaps.size else 0.0}
 
 
 def long_gaps(done_s, threshold_s: float = 0.04) -> dict:
@@ -184,8 +213,7 @@ def run_rate(rate_hz: int, duration_s: float, warmup_s: float, priority: int = 0
         end = time.monotonic() + warmup_s
         node.run(until=lambda n: time.monotonic() >= end)
         log = node.timing
-        for field in ("done_s", "scheduled_s", "step_s", "step_cpu_s", "tick_s", "batch"):
-            getattr(log, field).clear()
+        log.clear()
         ticks0, resyncs0, overruns0 = node.ticks, node._pacer.resyncs, node._pacer.overruns
         load0, steal0, usage0 = os.getloadavg()[0], steal_s(), thread_usage()
         start = time.monotonic()
@@ -263,11 +291,15 @@ def markdown(results: list[dict], meta: dict) -> str:
               "(ms, and ticks over 1 ms): off the CPU inside Simulator.step, in the rest of the tick (publishing), "
               "between ticks; the stepping thread's involuntary context switches; steal time of the VM (all CPUs); "
               "the stepping thread's and the bare timer's CPU time per wall second (their share of one CPU); "
-              "gaps between tick completions over 40 ms (the kernel's ~50 ms real-time stops); the DDS threads' scheduling.", "",
+              "gaps between tick completions over 40 ms (the kernel's ~50 ms real-time stops); the DDS threads' scheduling; "
+              "the longest off-CPU time inside one tick (wall - thread CPU: preempted); the tick with the largest lag, "
+              "split into the ticks behind schedule since the last one on time: their wall time, the part of it off the "
+              "CPU, and the time between them beyond the period (executor, status, collection, wake-up).", "",
               "| run | rate Hz | load before -> after | lag p99 / bare p99 | jitter p99 / bare p99 | GC gen0/1/2 count | "
               "GC max pause ms | step off-CPU max ms (n>1ms) | rest of tick max ms (n>1ms) | between ticks max ms (n>1ms) | "
-              "involuntary switches | steal ms | stepping CPU share | bare timer CPU share | gaps > 40 ms (max ms) | DDS threads |",
-              "|" + "---|" * 16]
+              "involuntary switches | steal ms | stepping CPU share | bare timer CPU share | gaps > 40 ms (max ms) | DDS threads | "
+              "tick off-CPU max ms (n>1ms) | worst lag ms = ticks behind: wall / off-CPU / between ticks ms |",
+              "|" + "---|" * 18]
     for i, r in enumerate(results, 1):
         if "gc_pauses" not in r:
             continue
@@ -280,8 +312,16 @@ def markdown(results: list[dict], meta: dict) -> str:
                      f"({st['rest_of_tick_over_1ms']}) | {st['between_ticks_ms_max']} ({st['between_ticks_over_1ms']}) | "
                      f"{r['stepping_thread']['involuntary_switches']} | {r['steal_ms_all_cpus']} | "
                      f"{r.get('stepping_thread_cpu_share')} | {r.get('bare_timer_cpu_share')} | "
-                     f"{r.get('long_gaps', {}).get('over_40ms')} ({r.get('long_gaps', {}).get('max_ms')}) | {r.get('dds_threads')} |")
+                     f"{r.get('long_gaps', {}).get('over_40ms')} ({r.get('long_gaps', {}).get('max_ms')}) | {r.get('dds_threads')} | "
+                     f"{st.get('tick_off_cpu_ms_max')} ({st.get('tick_off_cpu_over_1ms')}) | {_worst(st.get('worst_lag') or {})} |")
     return "\n".join(lines) + "\n"
+
+
+def _worst(w: dict) -> str:
+    if not w:
+        return ""
+    return (f"{w['lag_ms']} = {w['ticks_behind']}: {w['tick_wall_ms']} / {w['tick_off_cpu_ms']} / "
+            f"{w['between_ticks_ms']} (longest {w['longest_between_ticks_ms']})")
 
 
 def main(argv=None) -> int:

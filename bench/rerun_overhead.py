@@ -63,8 +63,7 @@ def run_sink(sink: str, duration_s: float, warmup_s: float) -> dict:
         end = time.monotonic() + warmup_s
         node.run(until=lambda n: time.monotonic() >= end)
         log = node.timing
-        for name in ("done_s", "scheduled_s", "step_s", "tick_s", "batch"):
-            getattr(log, name).clear()
+        log.clear()
         ticks0 = node.ticks
         cpu0 = resource.getrusage(resource.RUSAGE_SELF)
         server_cpu0 = _child_cpu_s(server.pid) if server is not None else None

@@ -482,6 +482,7 @@ class WingSimNode(Node):
             self.timing.step_s.append(step_s)
             self.timing.step_cpu_s.append(step_cpu_s)
             self.timing.tick_s.append(time.perf_counter() - tick_start)
+            self.timing.tick_cpu_s.append(time.thread_time() - c0)
         return self._error is None
 
     def _publish_state(self, st, kick: float, reading) -> None:
