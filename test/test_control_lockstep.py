@@ -1,12 +1,14 @@
 """Closed loop across two processes over DDS: wing_sim_node in lockstep with wing_sim_controller
 equals the offline closed loop (`control.closed_loop.run_closed_loop`, what `simulate --controller`
-runs) to 1e-9 over 10 s at 36 m/s, where the open loop grows into the 7.9 deg LCO."""
+runs) to 1e-9 over 10 s at 36 m/s, where the open loop grows into the 7.9 deg LCO; the controller
+process makes no automatic garbage collection in its loop (its /diagnostics status)."""
 from __future__ import annotations
 
 import signal
 from pathlib import Path
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
 from std_srvs.srv import SetBool, Trigger
 from test_node import NODE_UNDER_TEST, Probe
 from test_node_process import node_cmd  # noqa: F401  (fixture)
@@ -15,7 +17,7 @@ from wing_sim.control.closed_loop import run_closed_loop
 from wing_sim.control.controller import load_controller
 from wing_sim.dynamics.simulator import Simulator
 from wing_sim_msgs_py import conversions as cv
-from wing_sim_msgs_py import topics
+from wing_sim_msgs_py import qos, topics
 
 REPO = Path(__file__).resolve().parent.parent
 CONTROLLER = REPO / "config" / "controllers" / "flutter_lqg_36.npz"
@@ -30,6 +32,10 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
                          "-p", f"wing_node:={NODE_UNDER_TEST}", "-r", f"__node:=ctrl_{NODE_UNDER_TEST}"])
     probe = Probe(context)
     fq = lambda e: topics.fully_qualified(e, NODE_UNDER_TEST)
+    controller_status = []
+    probe.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS.name, lambda m: controller_status.extend(
+        r for r in cv.diagnostics_from_msg(m) if r.name == f"ctrl_{NODE_UNDER_TEST}: controller"),
+        qos.profile(topics.DIAGNOSTICS))
     try:
         assert probe.kick.wait_for_service(120.0) and probe.pause.wait_for_service(120.0), node.read_output()
         assert probe.wait_for(lambda: probe.node.count_subscribers(fq(topics.TIP_IMU)) >= 1
@@ -41,6 +47,7 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
         ticks = int(round(DURATION_S * 1000))
         assert probe.wait_for(lambda: probe.count("tip") >= ticks, 500.0), (probe.count("tip"), node.read_output())
         assert probe.wait_for(lambda: probe.count("diag") > 0, 10.0)
+        assert probe.wait_for(lambda: len(controller_status) >= 2, 30.0), ctrl.read_output()
         diag = cv.diagnostics_from_msg(probe.received["diag"][-1])[0]
     finally:
         probe.close()
@@ -57,3 +64,8 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
     assert np.max(np.abs(got[:, 1] - offline.tip_twist_rad[:ticks])) < 1e-9
     assert np.max(np.abs(got[:, 2] - offline.tip_deflection_m[:ticks])) < 1e-9
     assert np.degrees(np.abs(offline.tip_twist_rad[-1000:])).max() < 0.079    # and it is a decay: < 1 % of the LCO
+    # the controller's loop (wing_sim.realtime.collector): no automatic collection (generations 0 and
+    # 1 would run hundreds of times a second), only its own between ticks, counted as generation 2
+    assert all(r.number("gc_collections_gen0") == 0 and r.number("gc_collections_gen1") == 0
+               for r in controller_status), controller_status[-1].values
+    assert sum(r.number("gc_collections_gen2") for r in controller_status) >= 1

@@ -14,7 +14,12 @@ controller state. Diagnostics on /diagnostics (`<node>: controller`): commands s
 compute time, saturated commands, incomplete ticks dropped.
 
 Parameters: `controller_file` (path, required), `wing_node` (name of the wing node, default
-`wing_sim`), `enabled` (default true).
+`wing_sim`), `enabled` (default true), `realtime_priority` (SCHED_FIFO priority of the loop and,
+one lower, of its DDS threads; 0 = normal scheduling, the default; needs root or CAP_SYS_NICE).
+
+The loop keeps Python's cyclic garbage collector out of the ticks as the wing node does
+(`wing_sim.realtime.collector.RealtimeCollector`: start-up heap frozen, collections between ticks,
+bounded garbage); its pauses are in the diagnostics (`gc_collections_genN`, `gc_pause_ms_max_genN`).
 """
 from __future__ import annotations
 
@@ -32,7 +37,8 @@ from sensor_msgs.msg import Imu, JointState
 from std_srvs.srv import SetBool
 
 from wing_sim.control.controller import load_controller
-from wing_sim.realtime.pacing import RingStats
+from wing_sim.realtime.collector import GcPauses, RealtimeCollector
+from wing_sim.realtime.pacing import RingStats, set_realtime_priority, set_thread_priority
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
@@ -50,6 +56,9 @@ class ControllerNode(Node):
         path = self.declare_parameter("controller_file", "").value
         wing = self.declare_parameter("wing_node", topics.NODE_NAME).value
         self.enabled = bool(self.declare_parameter("enabled", True).value)
+        self.realtime_priority = int(self.declare_parameter("realtime_priority", 0).value)
+        if not 0 <= self.realtime_priority <= 99:
+            raise ValueError(f"realtime_priority: must be 0..99, got {self.realtime_priority}")
         if not path:
             raise ValueError("controller_file: the parameter is required (a .npz from wing-sim control design)")
         self.controller = load_controller(path)
@@ -58,6 +67,8 @@ class ControllerNode(Node):
         self.saturated = 0
         self.dropped = 0
         self._compute = RingStats()
+        self.gc_pauses = GcPauses()
+        self.last_answer_s = -float("inf")      # monotonic wall time of the last command sent
         name = lambda e: topics.fully_qualified(e, wing, self.get_namespace())
         self._pub = self.create_publisher(JointState, name(topics.CONTROL_SURFACES_STAMPED),
                                           qos.profile(topics.CONTROL_SURFACES_STAMPED),
@@ -125,16 +136,45 @@ class ControllerNode(Node):
         self._pub.publish(cv.control_surfaces_stamped_msg(stamp_ns * 1e-9, command))
         self.commands_sent += 1
         self._compute.add(time.perf_counter() - start)
+        self.last_answer_s = time.monotonic()
 
     def publish_diagnostics(self) -> None:
         p50, p99, pmax = (1e6 * x for x in self._compute.percentiles())
         values = {"enabled": self.enabled, "commands_sent": self.commands_sent, "saturated_commands": self.saturated,
                   "incomplete_ticks_dropped": self.dropped, "compute_time_us_p50": p50, "compute_time_us_p99": p99,
                   "compute_time_us_max": pmax, "controller_states": self.controller.n_states,
-                  "design_airspeed_mps": self.controller.design_airspeed_mps, "schedule": self.controller.schedule}
+                  "design_airspeed_mps": self.controller.design_airspeed_mps, "schedule": self.controller.schedule,
+                  **self.gc_pauses.as_values()}
+        self.gc_pauses.clear()
         msg = cv.diagnostics_msg(0.0, cv.OK, "enabled" if self.enabled else "disabled", values, node_name=self.get_name())
         msg.status[0].name = f"{self.get_name()}: controller"
         self._diag.publish(msg)
+
+
+def spin(node: ControllerNode, executor) -> None:
+    """Serve the node until shutdown: under `realtime_priority` (SCHED_FIFO, DDS threads one lower),
+    with the cyclic collector kept between ticks (`RealtimeCollector.idle`). In real time the next
+    tick's sensors come about one controller period after an answer, so a collection (0.01-0.5 ms)
+    is made only right after one; in lockstep as fast as possible the next tick waits for it, once
+    a second at most (and once every 10 s at the latest when no tick comes at all)."""
+    priority = node.realtime_priority
+    if priority > 0:
+        failure = set_realtime_priority(priority)
+        if failure:
+            node.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
+        else:
+            set_thread_priority(max(1, priority - 1))
+    collector = RealtimeCollector()
+    collector.enter()
+    node.gc_pauses.install()
+    try:
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=0.1)
+            now = time.monotonic()
+            collector.idle(now, max(now, node.last_answer_s + node.controller.dt_s))
+    finally:
+        node.gc_pauses.remove()
+        collector.exit()
 
 
 def main(args=None) -> int:
@@ -145,7 +185,7 @@ def main(args=None) -> int:
         node = ControllerNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        spin(node, executor)
     except (ExternalShutdownException, KeyboardInterrupt):
         pass
     except Exception as exc:  # bad parameters / controller file: one clear line, non-zero exit
