@@ -9,7 +9,7 @@ import functools
 import numpy as np
 import pytest
 
-from wing_sim.bags.writer import rosbags_messages, state_templates
+from wing_sim.bags.writer import rosbags_messages, shape_template, state_templates
 from wing_sim_msgs_py import cdr, layouts, topics
 
 M = rosbags_messages()
@@ -99,6 +99,20 @@ def test_state_templates_equal_rosbags_on_edge_values(n_flaps):
     _check(topics.APPLIED_INPUTS, templates[topics.APPLIED_INPUTS],
            layouts.applied_inputs_values(airspeed, rate, cmd, flap, flap_rate, kick, gust), t,
            [layouts.applied_inputs(M, *r) for r in zip(t, airspeed, rate, cmd, flap, flap_rate, kick, gust)])
+
+
+@pytest.mark.parametrize("n_points", [2, 33, 40])
+def test_shape_template_equals_rosbags(n_points):
+    """~/wing_shape (a Marker of n_points points) by shape_template + layouts.wing_shape_values: byte for
+    byte rosbags' serialization of layouts.wing_shape, on a real run's deflections and on edge values."""
+    sim, states = _real_run(300)
+    s_m = sim.shape(n_points)[0]
+    v = np.array([sim.shape(n_points, np.concatenate([st.eta, st.eta_d, st.x_a]))[1] for st in states[::7]])
+    rng = np.random.default_rng(n_points)
+    v = np.vstack([v, _edge_values(rng, 8 * n_points).reshape(8, n_points)])
+    t = np.concatenate([[st.time_s for st in states[::7]], rng.uniform(0, 3000, 8)])
+    _check(topics.WING_SHAPE, shape_template(M, s_m), layouts.wing_shape_values(s_m, v), t,
+           [layouts.wing_shape(M, ti, s_m, vi) for ti, vi in zip(t, v)])
 
 
 def test_template_rejects_a_wrong_value_count():

@@ -26,7 +26,7 @@ __all__ = ["TYPES", "LINE_STRIP", "ADD", "PROGRESS_WAITING", "time", "floats", "
            "joint_state", "tip_state", "modal_state", "tip_pose", "root_loads", "wing_shape", "applied_inputs",
            "diagnostics", "clock", "airspeed", "control_surfaces", "recorder_progress", "TEMPLATED",
            "joint_state_values", "tip_state_values", "modal_state_values", "tip_pose_values", "root_loads_values",
-           "applied_inputs_values", "tip_imu_values", "tip_state_row", "modal_state_row", "tip_pose_row",
+           "wing_shape_values", "applied_inputs_values", "tip_imu_values", "tip_state_row", "modal_state_row", "tip_pose_row",
            "root_loads_row", "applied_inputs_row", "tip_imu_row"]
 
 TYPES = {
@@ -238,6 +238,20 @@ def applied_inputs_values(airspeed_mps, airspeed_rate_mps2, flap_command_rad, fl
     position = _columns(airspeed_mps, cmd, flap_rad, kick_mps, gust_mps)
     velocity = _columns(airspeed_rate_mps2, np.zeros_like(cmd), flap_rate_rad_s, 0.0, 0.0)
     return joint_state_values(position, velocity)
+
+
+def wing_shape_values(s_m, v_m, line_width_m: float = 0.05) -> np.ndarray:
+    """~/wing_shape (`wing_shape`) values for N messages of k points: pose position (0, 0, 0),
+    orientation (0, 0, 0, 1), scale (line width, 0, 0), points (0, s, v) for s_m (k,) and v_m (N, k)
+    -> (N, 10 + 3k); the color is float32, fixed by the template."""
+    s = np.asarray(s_m, dtype=float)
+    v = np.asarray(v_m, dtype=float)
+    if s.ndim != 1 or v.ndim != 2 or v.shape[1] != s.size:
+        raise ValueError(f"s_m must be (k,) and v_m (N, k), got {s.shape} and {v.shape}")
+    out = np.zeros((v.shape[0], 10 + 3 * s.size))
+    out[:, 6], out[:, 7] = 1.0, float(line_width_m)
+    out[:, 11::3], out[:, 12::3] = s, v
+    return out
 
 
 def tip_imu_values(tip_twist_rad, linear_acceleration_mps2, angular_velocity_rad_s, acceleration_variance: float = 0.0,

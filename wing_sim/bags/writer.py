@@ -7,10 +7,12 @@ per tick the node's state topics (~/tip_state, ~/modal_state, ~/tip_pose, ~/root
 ~/applied_inputs), ~/wing_shape at shape_rate_hz and /diagnostics at diagnostics_rate_hz of
 simulated time (the model's keys only: what the node adds is wall-clock timing). The messages are
 built by the contract's layouts (wing_sim_msgs_py.layouts, the same functions the node's
-conversions use): the per-tick state topics as byte templates (wing_sim_msgs_py.cdr: one rosbags
-serialization per topic, then blocks of ticks filled with numpy by the layouts' `*_values` twins,
-byte for byte rosbags' CDR), ~/wing_shape and /diagnostics as rosbags typestore classes serialized
-by rosbags (CDR, little endian). With a GustInput, w_g is applied and published as by the node.
+conversions use): the per-tick state topics and ~/wing_shape as byte templates
+(wing_sim_msgs_py.cdr: one rosbags serialization per topic, then blocks of ticks filled with numpy by
+the layouts' `*_values` twins, byte for byte rosbags' CDR), /diagnostics as rosbags typestore classes
+serialized by rosbags (CDR, little endian). The bag file is written by wing_sim.bags.mcap_blocks: one
+tick's state records are a fixed-size group, so a block of ticks is one numpy array. With a
+GustInput, w_g is applied and published as by the node.
 Topics, types, type hashes, offered QoS (as rmw_fastrtps reports the contract's profiles in the
 graph and the recorder stores them), custom_data keys and header stamps are the recorder's; the bag
 (log) time of a message is its stamp (the recorder's is the reception time, or /clock with
@@ -29,8 +31,8 @@ from wing_sim.bags.mcap_blocks import BagFile, TickGroup
 from wing_sim.disturbances.gust_input import GustInput
 from wing_sim_msgs_py import cdr, layouts, topics
 
-__all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_bag", "state_templates", "STATE_TOPICS",
-           "BLOCK_TICKS"]
+__all__ = ["rosbags_messages", "offered_qos", "BagFile", "RunInputs", "run_to_bag", "state_templates", "shape_template",
+           "STATE_TOPICS", "BLOCK_TICKS"]
 
 STATE_TOPICS = (topics.TIP_STATE, topics.MODAL_STATE, topics.TIP_POSE, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
 
@@ -158,9 +160,17 @@ def state_templates(m, n_bending: int, n_modes: int, n_flaps: int, span_m: float
                   topics.TIP_POSE: layouts.tip_pose(m, 0.0, span_m, 0.0, 0.0),
                   topics.ROOT_LOADS: layouts.root_loads(m, 0.0, 0.0, 0.0, 0.0),
                   topics.APPLIED_INPUTS: layouts.applied_inputs(m, 0.0, 0.0, 0.0, f, f, f, 0.0, 0.0)}
+    return {e: _template(m, msg, e.type) for e, msg in references.items()}
+
+
+def shape_template(m, s_m) -> cdr.Template:
+    """The cdr.Template of ~/wing_shape at the stations s_m (m), values by layouts.wing_shape_values."""
+    return _template(m, layouts.wing_shape(m, 0.0, s_m, np.zeros(len(s_m))), topics.WING_SHAPE.type)
+
+
+def _template(m, msg, type_name: str) -> cdr.Template:
     store = m.store
-    return {e: cdr.Template(bytes(store.serialize_cdr(msg, e.type)), *cdr.layout_offsets(store.fielddefs, msg, e.type))
-            for e, msg in references.items()}
+    return cdr.Template(bytes(store.serialize_cdr(msg, type_name)), *cdr.layout_offsets(store.fielddefs, msg, type_name))
 
 
 class _Block:
@@ -172,6 +182,7 @@ class _Block:
         self.pending: list[tuple] = []        # ticks stepped one by one, not yet in a segment
         self.n = 0
         self.extras: dict[int, list] = {}
+        self.shapes: list[tuple[int, np.ndarray]] = []     # (tick, v_m at the shape stations)
 
     def add(self, st, airspeed, rate, command, kick, gust) -> None:
         """One tick from its SimState."""
@@ -212,12 +223,24 @@ class _Block:
         """A message written after the state messages of the block's tick `tick` (0-based)."""
         self.extras.setdefault(tick, []).append((topic, msgtype, data))
 
-    def flush(self, bag: BagFile, group: TickGroup, templates: dict, span_m: float) -> np.ndarray:
+    def shape(self, tick: int, v_m: np.ndarray) -> None:
+        """~/wing_shape (v_m at the stations, m) after the block's tick `tick`, before its other extras."""
+        self.shapes.append((tick, np.array(v_m, dtype=float)))
+
+    def flush(self, bag: BagFile, group: TickGroup, templates: dict, span_m: float, shape: tuple) -> np.ndarray:
         """Serialize the block's state messages into `group` records and write them tick by tick with
-        the extra messages between; the (n, 5) tip history."""
+        the extra messages between; shape: (topic, cdr.Template, s_m) of ~/wing_shape. The (n, 5) tip
+        history."""
         self._segment_of_pending()
         if not self.segments:
             return np.empty((0, 5))
+        if self.shapes:
+            topic, template, s_m = shape
+            at = [k for k, _ in self.shapes]
+            data = template.messages(layouts.wing_shape_values(s_m, np.array([v for _, v in self.shapes])),
+                                     cdr.stamps_ns(np.concatenate([s["time_s"] for s in self.segments])[at]))
+            for k, d in zip(at, data):
+                self.extras.setdefault(k, []).insert(0, (topic, topics.WING_SHAPE.type, d))
         c = {k: np.concatenate([s[k] for s in self.segments]) for k in self.segments[0]}
         v, phi, v_d, phi_d, shear, moment, torsion = c["outputs"].T
         values = (layouts.tip_state_values(v, phi, v_d, phi_d), layouts.modal_state_values(c["eta"], c["eta_d"]),
@@ -265,6 +288,8 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
     span_m = float(sim.shape(2)[0][-1])
     basis = sim.model.structure.basis
     templates = state_templates(m, basis.n_bending, sim.state().eta.size, sim.n_flaps, span_m)
+    stations_m = sim.shape(int(shape_points))[0]
+    shape = (names[topics.WING_SHAPE], shape_template(m, stations_m), stations_m)
     group = TickGroup([(bag.connection(names[e], e.type, offered_qos()), templates[e].size) for e in STATE_TOPICS])
     gust = inputs.gust if inputs.gust is not None and inputs.gust.active else None
     block, tips = _Block(), []
@@ -284,9 +309,7 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
                                  reason=sim.reason if last else "")
             at = block.n - states.shape[0] + j
             if shape:
-                s_m, v_m, _ = sim.shape(int(shape_points), states[j])
-                block.extra(at, names[topics.WING_SHAPE], topics.WING_SHAPE.type, bytes(m.store.serialize_cdr(
-                    layouts.wing_shape(m, st.time_s, s_m, v_m), topics.WING_SHAPE.type)))
+                block.shape(at, sim.shape(int(shape_points), states[j])[1])
             if diag:
                 level, message, values = _diagnostic_values(sim, st, airspeed, flutter, divergence)
                 block.extra(at, names[topics.DIAGNOSTICS], topics.DIAGNOSTICS.type, bytes(m.store.serialize_cdr(
@@ -322,10 +345,10 @@ def run_to_bag(path, sim, duration_s: float, inputs: RunInputs, *, shape_rate_hz
         previous = airspeed
         extras(first, states, airspeed)
         if block.n >= BLOCK_TICKS:
-            tips.append(block.flush(bag, group, templates, span_m))
+            tips.append(block.flush(bag, group, templates, span_m, shape))
         if not sim.valid:
             break
-    tips.append(block.flush(bag, group, templates, span_m))
+    tips.append(block.flush(bag, group, templates, span_m, shape))
     counts = bag.close({"wing_sim.dropped_messages": 0, "wing_sim.lost_messages": 0,
                         **{f"wing_sim.lost_messages.{t}": 0 for t in bag.counts}})
     st = sim.state()
