@@ -27,8 +27,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from mcap import records as mcap_records
-from mcap.data_stream import RecordBuilder
 
 __all__ = ["BagFile", "TickGroup", "MESSAGE_HEADER_BYTES", "CHUNK_BYTES"]
 
@@ -39,6 +37,15 @@ CHUNK_BYTES = 2**20
 """A chunk is closed once its records pass this size (rosbags: after the message that passes it)."""
 _MESSAGE, _MESSAGE_INDEX = 0x05, 0x07
 _NONE = (2**63 - 1, 0)          # (start, end) message times before the first message, as rosbags
+
+
+def _mcap():
+    """(mcap.records, mcap.data_stream.RecordBuilder), imported at first use: the model library imports
+    without the bag packages (test_import_layers)."""
+    from mcap import records
+    from mcap.data_stream import RecordBuilder
+
+    return records, RecordBuilder
 
 
 def _dump(data) -> str:
@@ -115,22 +122,22 @@ class BagFile:
         self.path.mkdir(mode=0o755, parents=True)
         self._file = (self.path / f"{self.path.name}.mcap").open("xb")
         self._file.write(MAGIC)
-        self._write(mcap_records.Header("ros2", library or f"wing_sim.bags.mcap_blocks (rosbags-{version('rosbags')} layout)"))
-        self._schemas: dict[str, mcap_records.Schema] = {}
+        self._write(_mcap()[0].Header("ros2", library or f"wing_sim.bags.mcap_blocks (rosbags-{version('rosbags')} layout)"))
+        self._schemas: dict = {}
         self._hashes: dict[str, str] = {}
-        self._channels: dict[str, mcap_records.Channel] = {}
+        self._channels: dict = {}
         self._types: dict[str, str] = {}
         self._qos: dict[str, tuple] = {}
         self._topics: dict[int, str] = {}
         self._message_counts: dict[int, int] = {}
-        self._chunk_indexes: list[mcap_records.ChunkIndex] = []
+        self._chunk_indexes: list = []
         self._times = list(_NONE)
         self._new_chunk()
 
     # -- records -------------------------------------------------------------------------------------
     def _write(self, record) -> int:
         """Write one mcap.records record to the file; its length in bytes."""
-        builder = RecordBuilder()
+        builder = _mcap()[1]()
         record.write(builder)
         data = builder.end()
         self._file.write(data)
@@ -150,7 +157,7 @@ class BagFile:
         return offset
 
     def _append_record(self, record) -> None:
-        builder = RecordBuilder()
+        builder = _mcap()[1]()
         record.write(builder)
         self._append(builder.end())
 
@@ -169,10 +176,10 @@ class BagFile:
             if msgtype not in self._schemas:
                 msgdef, _ = self.store.generate_msgdef(msgtype, ros_version=2)
                 encoding = "ros2idl" if msgdef.startswith("=" * 80 + "\nIDL: ") else "ros2msg"
-                schema = self._schemas[msgtype] = mcap_records.Schema(len(self._schemas) + 1, msgdef.encode(), encoding, msgtype)
+                schema = self._schemas[msgtype] = _mcap()[0].Schema(len(self._schemas) + 1, msgdef.encode(), encoding, msgtype)
                 self._hashes[msgtype] = self.store.hash_rihs01(msgtype)
                 self._append_record(schema)
-            channel = self._channels[topic] = mcap_records.Channel(len(self._channels) + 1, topic, "cdr", {
+            channel = self._channels[topic] = _mcap()[0].Channel(len(self._channels) + 1, topic, "cdr", {
                 "offered_qos_profiles": _qos_text(tuple(offered_qos))}, self._schemas[msgtype].id)
             self._types[topic], self._qos[topic], self._topics[channel.id] = msgtype, tuple(offered_qos), topic
             self._message_counts[channel.id] = 0
@@ -217,7 +224,7 @@ class BagFile:
         data = b"".join(self._pieces)
         start_time, end_time = self._chunk_times
         chunk_start = self._file.tell()
-        chunk_length = self._write(mcap_records.Chunk(compression="", data=data, message_end_time=end_time,
+        chunk_length = self._write(_mcap()[0].Chunk(compression="", data=data, message_end_time=end_time,
                                          message_start_time=start_time, uncompressed_crc=0,
                                          uncompressed_size=len(data)))
         offsets: dict[int, int] = {}
@@ -229,7 +236,7 @@ class BagFile:
             entries[:, 1] = np.concatenate([o for _, o in parts])
             self._file.write(struct.pack("<BQHI", _MESSAGE_INDEX, 6 + entries.nbytes, channel_id, entries.nbytes))
             self._file.write(entries.tobytes())
-        self._chunk_indexes.append(mcap_records.ChunkIndex(
+        self._chunk_indexes.append(_mcap()[0].ChunkIndex(
             chunk_length=chunk_length, chunk_start_offset=chunk_start, compression="", compressed_size=len(data),
             message_end_time=end_time, message_index_length=self._file.tell() - index_start,
             message_index_offsets=offsets, message_start_time=start_time, uncompressed_size=len(data)))
@@ -266,11 +273,11 @@ class BagFile:
             self._close_chunk()
         info = self._information()
         metadata_start = self._file.tell()
-        metadata_length = self._write(mcap_records.Metadata("rosbag2", {"serialized_metadata": _dump(info).strip()}))
-        self._write(mcap_records.DataEnd(0))
+        metadata_length = self._write(_mcap()[0].Metadata("rosbag2", {"serialized_metadata": _dump(info).strip()}))
+        self._write(_mcap()[0].DataEnd(0))
         groups, summary_start = [], self._file.tell()
         for opcode, records in ((0x03, self._schemas.values()), (0x04, self._channels.values()),
-                                (0x08, self._chunk_indexes), (0x0D, [mcap_records.MetadataIndex(metadata_start, metadata_length,
+                                (0x08, self._chunk_indexes), (0x0D, [_mcap()[0].MetadataIndex(metadata_start, metadata_length,
                                                                                     "rosbag2")])):
             start = self._file.tell()
             for record in records:
@@ -279,7 +286,7 @@ class BagFile:
                 groups.append((opcode, start, self._file.tell() - start))
         start = self._file.tell()
         start_time, end_time = self._times
-        self._write(mcap_records.Statistics(
+        self._write(_mcap()[0].Statistics(
             attachment_count=0, channel_count=len(self._channels), channel_message_counts=dict(
                 sorted(self._message_counts.items())), chunk_count=len(self._chunk_indexes),
             message_count=sum(self._message_counts.values()), message_end_time=end_time, message_start_time=start_time,
@@ -287,8 +294,8 @@ class BagFile:
         groups.append((0x0B, start, self._file.tell() - start))
         offsets_start = self._file.tell()
         for opcode, start, length in groups:
-            self._write(mcap_records.SummaryOffset(group_opcode=opcode, group_start=start, group_length=length))
-        self._write(mcap_records.Footer(summary_start=summary_start, summary_offset_start=offsets_start, summary_crc=0))
+            self._write(_mcap()[0].SummaryOffset(group_opcode=opcode, group_start=start, group_length=length))
+        self._write(_mcap()[0].Footer(summary_start=summary_start, summary_offset_start=offsets_start, summary_crc=0))
         self._file.write(MAGIC)
         self._file.close()
         tmp = self.path / "metadata.yaml.tmp"
