@@ -135,12 +135,12 @@ def take_all(subscription) -> None:
 
 def take_waiting(subscriptions) -> int:
     """Take every message the subscriptions already hold (up to 1000 each) and hand each to its
-    callback, without an executor pass; returns how many were taken."""
+    callback (CDR bytes for a raw subscription), without an executor pass; returns how many were taken."""
     n = 0
     for sub in subscriptions:
         for _ in range(1000):
             with sub.handle:
-                taken = sub.handle.take_message(sub.msg_type, False)
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
             if taken is None:
                 break
             sub.callback(taken[0])
@@ -220,20 +220,26 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     samples: list[tuple[float, float, float, float]] = []   # t, airspeed, twist, deflection
     latest = {"t": -1.0, "airspeed": float("nan"), "twist": 0.0, "deflection": 0.0}
 
-    def on_tip(msg):
-        s = cv.tip_state_from_msg(msg)
+    # raw subscriptions decoded by rosbags' compiled CDR reader: a third of rclpy's cost per message
+    from rosbags.typesys import Stores, get_typestore
+
+    decode = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr
+
+    def on_tip(data):
+        s = cv.tip_state_from_msg(decode(data, topics.TIP_STATE.type))
         with lock:
             latest.update(t=s.time_s, twist=s.tip_twist_rad, deflection=s.tip_deflection_m)
             samples.append((s.time_s, latest["airspeed"], s.tip_twist_rad, s.tip_deflection_m))
 
-    def on_inputs(msg):
-        a = cv.applied_inputs_from_msg(msg)
+    def on_inputs(data):
+        a = cv.applied_inputs_from_msg(decode(data, topics.APPLIED_INPUTS.type))
         with lock:
             latest["airspeed"] = a.airspeed_mps
 
-    per_tick = [driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"))]
+    per_tick = [driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"), raw=True)]
     tail = _TailWatch(driver, fq)
-    per_tick.append(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording")))
+    per_tick.append(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording"),
+                                               raw=True))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
     procs: dict[str, subprocess.Popen] = {}
