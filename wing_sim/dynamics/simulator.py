@@ -97,7 +97,10 @@ class Simulator:
         self.stability_margin = float(stability_margin)
         self.kernel = FastRHS(model)  # the compiled right-hand side and RK4 of every run
         self._inputs: dict[int, np.ndarray] = {}
-        self._fractions: dict[int, np.ndarray] = {}  # RK4 input points of a tick, as fractions of dt_s
+        # at most 29 instance attributes: CPython 3.11 shares the attribute keys of instances (fast self.x
+        # loads and stores, ~30 per step) only below 30; the gust input had brought it to 31. Caches and
+        # rarely read operands are grouped (test_simulator checks the count).
+        self._cache: dict[tuple, object] = {}  # ("fractions", substeps), ("shape", n_points): see their users
         self._gust_index = model.gust_input
         self.gust_mps = 0.0  # the vertical gust velocity at the end of the last tick, m/s
         self.actuator = FlapActuator(model.model.flaps)
@@ -107,13 +110,13 @@ class Simulator:
         self._tip_phi, self._tip_theta = basis.tip_phi.copy(), basis.tip_theta.copy()
         zero = np.zeros(1)
         wing = model.model
-        self._root_moment = wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 2)[0]
-        self._root_shear = -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0]
-        self._root_torsion = wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0]
-        self._shapes: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._root_modes = (wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 2)[0],   # moment
+                            -wing.ei_flap_n_m2 * bending_shapes(zero, basis.length_m, self._P, 3)[0],  # shear
+                            wing.gj_n_m2 * torsion_shapes(zero, basis.length_m, basis.n_torsion, 1)[0])  # torsion
         self.x = np.zeros(model.n_states)
-        self._u = np.zeros(self.kernel.n_inputs)  # the flap inputs (3F) first, then any further inputs
-        self._flap_u = self._u[:3 * self.n_flaps]
+        # the flap inputs (3F) first, then any further inputs; the w_g entry stays 0 outside advance/record
+        self._u = np.zeros(self.kernel.n_inputs)
+        self._n_flaps = self.actuator.n_flaps  # fixed with the model
         self._command = np.zeros(self.n_flaps)
         self._stability_speed = 0.0
         self._size_substeps(float(max_airspeed_mps))
@@ -261,11 +264,22 @@ class Simulator:
 
     def _fractions_of(self, substeps: int) -> np.ndarray:
         """The 3 * substeps RK4 input points of a tick (start, middle, end of each sub-step), in units of dt_s."""
-        fractions = self._fractions.get(substeps)
+        fractions = self._cache.get(("fractions", substeps))
         if fractions is None:
             j = np.arange(substeps)
-            fractions = self._fractions[substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
+            fractions = self._cache["fractions", substeps] = np.column_stack([j, j + 0.5, j + 1.0]).ravel() / substeps
         return fractions
+
+    def _write_gust(self, column: np.ndarray, w0: float, w1: float, substeps: int) -> None:
+        """w_g (m/s) at the tick's 3 * substeps RK4 input points into column: held, or linear from w0 to w1."""
+        if w0 == w1:
+            column[:] = w0
+        elif substeps == 1:  # start, middle, end of the tick: three element writes cost less than two array calls
+            dw = w1 - w0  # the arithmetic of the branch below and of record_gust: w0 + dw * fraction
+            column[0], column[1], column[2] = w0 + dw * 0.0, w0 + dw * 0.5, w0 + dw * 1.0
+        else:  # linear within the tick, at the sub-step points
+            np.multiply(self._fractions_of(substeps), w1 - w0, out=column)
+            column += w0
 
     def step(self, airspeed_mps: float, flap_command_rad: np.ndarray | None = None, gust_mps=0.0) -> bool:
         """Advance exactly dt_s at airspeed U (m/s) with flap commands (rad, saturated by the actuators)
@@ -276,37 +290,35 @@ class Simulator:
         or non-finite flap array, non-finite gust) raises ValueError before anything changes. No-op while invalid.
         """
         self._check_command(airspeed_mps, flap_command_rad)
-        w0, w1 = self._gust_ends(gust_mps)
+        if gust_mps.__class__ is float and gust_mps == 0.0:  # no gust (the default; the node's without one):
+            gust, w1 = False, gust_mps                        # no call, and w_g = 0 comes with u's rows
+        else:
+            gust, (w0, w1) = True, self._gust_ends(gust_mps)
         if not self.valid:
             return False
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        act, h, k = self.actuator, self._h, self.stability.substeps
+        act, h, u, k = self.actuator, self._h, self._u, self.stability.substeps
         inputs = self._inputs.get(k)
         if inputs is None:
             inputs = self._inputs[k] = np.zeros((3 * k, self.kernel.n_inputs))
-        if self.n_flaps > 0 and act.settled_on(self._command):
-            inputs[:] = self.inputs()  # servos at rest on their commands: constant inputs
-        elif self.n_flaps > 0:  # actuator outputs at the start, middle and end of every sub-step
-            inputs[0] = self.inputs()
+        if self._n_flaps and act.settled_on(self._command):
+            inputs[:] = act.inputs(u)  # servos at rest on their commands: constant inputs
+        elif self._n_flaps:  # actuator outputs at the start, middle and end of every sub-step
+            inputs[0] = act.inputs(u)
             for j in range(k):
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 1] = self.inputs()
+                inputs[3 * j + 1] = act.inputs(u)
                 act.advance(self._command, 0.5 * h)
-                inputs[3 * j + 2] = self.inputs()
+                inputs[3 * j + 2] = act.inputs(u)
                 if j + 1 < k:
                     inputs[3 * j + 3] = inputs[3 * j + 2]
-        column = inputs[:, self._gust_index]
-        if w0 == w1:
-            column[:] = w0
-        elif k == 1:  # start, middle, end of the tick: three element writes cost less than two array calls
-            dw = w1 - w0  # the arithmetic of the branch below and of record_gust: w0 + dw * fraction
-            column[0], column[1], column[2] = w0 + dw * 0.0, w0 + dw * 0.5, w0 + dw * 1.0
-        else:  # linear within the tick, at the sub-step points
-            np.multiply(self._fractions_of(k), w1 - w0, out=column)
-            column += w0
+        if gust:
+            self._write_gust(inputs[:, self._gust_index], w0, w1, k)
+        elif not self._n_flaps:  # rows not filled from u: an earlier gust may be left in them
+            inputs[:, self._gust_index] = 0.0
         self.gust_mps = w1
         self.kernel.step(self.x, U, inputs, self.dt_s, k)
         self.ticks += 1
@@ -335,15 +347,16 @@ class Simulator:
                 if not self.step(airspeed_mps, flap_command_rad, gust_mps):
                     return False
             return True
-        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
+        w = self._gust_ends(gust_mps)[0]
         if not self.valid or n_ticks < 1:
             return self.valid
         U = float(airspeed_mps)
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        self.gust_mps = float(self._u[self._gust_index])
-        self.kernel.step(self.x, U, self.inputs(), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self.gust_mps = w
+        self.kernel.step(self.x, U, self._inputs_with_gust(w), n_ticks * self.dt_s, n_ticks * self.stability.substeps)
+        self._u[self._gust_index] = 0.0
         self.ticks += n_ticks
         return self._check_validity()
 
@@ -355,14 +368,15 @@ class Simulator:
         outside the validity range (where the simulator is then held, like `step`).
         """
         U = float(airspeed_mps)
-        self._u[self._gust_index] = self._gust_ends(gust_mps)[0]
+        w = self._gust_ends(gust_mps)[0]
         if U > self._stability_speed:
             self._size_substeps(max(U, 1.25 * self._stability_speed))
         self.airspeed_mps = U
-        self.gust_mps = float(self._u[self._gust_index])
+        self.gust_mps = w
         out = np.empty((n_samples, self.n_states))
         k = self.stability.substeps
-        self.kernel.record(self.x, U, self.inputs(), every * self.dt_s, every * k, out)
+        self.kernel.record(self.x, U, self._inputs_with_gust(w), every * self.dt_s, every * k, out)
+        self._u[self._gust_index] = 0.0
         return self._keep_valid(out, every)
 
     def record_gust(self, gust_ticks_mps: np.ndarray, every: int, airspeed_mps: float) -> np.ndarray:
@@ -401,9 +415,15 @@ class Simulator:
         return out
 
     def inputs(self) -> np.ndarray:
-        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first."""
-        self.actuator.inputs(self._flap_u)
-        return self._u
+        """The kernel's input vector u now (an internal buffer): the actuators' [beta, beta_t, beta_tt] first,
+        w_g = 0 (a tick's gust goes into its input rows, not here)."""
+        return self.actuator.inputs(self._u)
+
+    def _inputs_with_gust(self, gust_mps: float) -> np.ndarray:
+        """`inputs()` with w_g = gust_mps held (m/s), for one compiled call; the caller sets it back to 0."""
+        u = self.actuator.inputs(self._u)
+        u[self._gust_index] = gust_mps
+        return u
 
     def _invalid_rows(self, rows: np.ndarray) -> int:
         """Index of the first row outside the validity range (or non-finite), len(rows) if none."""
@@ -456,10 +476,10 @@ class Simulator:
         product would not: another summation order)."""
         x = np.asarray(states, dtype=float)
         P, n = self._P, self._n
+        moment, shear, torsion = self._root_modes
         out = np.empty((x.shape[0], 7))
         for k, (first, vector) in enumerate(((0, self._tip_phi), (P, self._tip_theta), (n, self._tip_phi),
-                                             (n + P, self._tip_theta), (0, self._root_shear), (0, self._root_moment),
-                                             (P, self._root_torsion))):
+                                             (n + P, self._tip_theta), (0, shear), (0, moment), (P, torsion))):
             column = x[:, first] * vector[0]
             for j in range(1, vector.size):
                 column = column + x[:, first + j] * vector[j]
@@ -468,14 +488,14 @@ class Simulator:
 
     def root_bending_moments(self, states: np.ndarray) -> np.ndarray:
         """Root bending moment EI v''(0) (N m) of each row of states (rows of n_states), as `root_loads`."""
-        return np.asarray(states)[:, :self._P] @ self._root_moment
+        return np.asarray(states)[:, :self._P] @ self._root_modes[0]
 
     def root_loads(self, x: np.ndarray | None = None) -> tuple[float, float, float]:
         """(shear N, bending moment N m, torsion N m) at the root, module docstring's convention."""
         x = self.x if x is None else x
         P, n = self._P, self._n
-        return (float(self._root_shear @ x[:P]), float(self._root_moment @ x[:P]),
-                float(self._root_torsion @ x[P:n]))
+        moment, shear, torsion = self._root_modes
+        return float(shear @ x[:P]), float(moment @ x[:P]), float(torsion @ x[P:n])
 
     def state(self) -> SimState:
         """A snapshot (copies of the arrays) of the current state."""
@@ -494,14 +514,14 @@ class Simulator:
         (s_m, v_m up, phi_rad nose up)."""
         if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) or n_points < 2:
             raise ValueError(f"n_points: must be an integer >= 2, got {n_points!r}")
-        cached = self._shapes.get(int(n_points))
+        cached = self._cache.get(("shape", int(n_points)))
         if cached is None:
             basis = self.model.structure.basis
             s = np.linspace(0.0, basis.length_m, int(n_points))
             cached = (s, bending_shapes(s, basis.length_m, basis.n_bending), torsion_shapes(s, basis.length_m, basis.n_torsion))
-            if len(self._shapes) > 8:
-                self._shapes.clear()
-            self._shapes[int(n_points)] = cached
+            if len(self._cache) > 16:
+                self._cache.clear()
+            self._cache["shape", int(n_points)] = cached
         s, phi, theta = cached
         P, n = self._P, self._n
         x = self.x if x is None else x
