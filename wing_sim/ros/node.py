@@ -370,12 +370,16 @@ class WingSimNode(Node):
     def _matched(self, recorders: int, lockstep: bool) -> bool:
         """Writer-side matching: every per-tick publisher has matched every subscription this node's
         discovery knows of (and at least one per recorder heard: other subscribers, e.g. a driver's,
-        must not stand in for a recorder); in lockstep the controller's sensor topics have a
-        subscriber and its command publisher is seen."""
+        must not stand in for a recorder), and so has the wing-shape publisher (a recorder subscribes
+        to it first, so that its subscription is known by the time its per-tick ones are); in lockstep
+        the controller's sensor topics have a subscriber and its command publisher is seen."""
         for e in topics.PER_TICK_TOPICS:
             pub = self._pub.get(e.name)
             if pub is not None and pub.get_subscription_count() < max(recorders, self.count_subscribers(pub.topic_name)):
                 return False
+        shape = self._pub.get(topics.WING_SHAPE.name)     # not every recorder records it: only those seen
+        if shape is not None and shape.get_subscription_count() < self.count_subscribers(shape.topic_name):
+            return False
         sensors = (topics.TIP_IMU, topics.ROOT_LOADS, topics.APPLIED_INPUTS)
         return not lockstep or (self._stamped.get_publisher_count() > 0
                                 and all(self._pub[e.name].get_subscription_count() > 0 for e in sensors))
