@@ -355,9 +355,10 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
         times = (_BagTimes(clock_name) if clock_from_bag else
                  _BagTimes(None, node.get_clock()) if use_sim_time else _BagTimes(None))
         intake = _Intake(node, writer, times, counts)
-        # the topics not published every tick first: discovery announces subscriptions in the order
-        # they are made, so by the time a free-running node has matched the per-tick ones (what it
-        # waits for) it knows these too and waits for them as well (none of their messages lost)
+        # the topics not published every tick first: simple endpoint discovery announces this
+        # participant's subscriptions in the order they are made, over one reliable stream, so by the
+        # time a free-running node has matched the per-tick ones (what it waits for) it knows these
+        # too and waits for them as well (none of their messages lost before the match)
         for spec in sorted(specs, key=lambda s: s.name in per_tick):
             intake.subscribe(spec, conversions.message_class(spec.type), qos.profile("recording"))
         probe = _ParameterProbe(node, writer, node_name, namespace)
