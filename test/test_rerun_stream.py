@@ -409,7 +409,7 @@ def test_connect_reaches_a_running_server(tmp_path):
     server = subprocess.Popen([rs.rerun_executable(), "--bind", "127.0.0.1", "--port", str(port), "--save", str(saved)],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "CI": "1"})
     try:
-        deadline = time.monotonic() + 15
+        deadline = time.monotonic() + 60       # the viewer binary's first start in a fresh venv is slow
         while _listening(port) != {"127.0.0.1"}:
             assert time.monotonic() < deadline and server.poll() is None
             time.sleep(0.05)
@@ -419,7 +419,12 @@ def test_connect_reaches_a_running_server(tmp_path):
         time.sleep(0.5)
     finally:
         server.send_signal(signal.SIGINT)
-        server.wait(10)
+        try:
+            server.wait(30)
+        except subprocess.TimeoutExpired:     # never leave it running; the test fails either way
+            server.kill()
+            server.wait(10)
+            raise
     _, values = _scalars(saved, rs.TIP_DEFLECTION)
     assert values[:, 0].tolist() == [0.1 * i for i in range(100)]
 

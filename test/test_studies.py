@@ -237,7 +237,9 @@ def test_remote_scheduler_with_a_worker_killed_gives_the_serial_records(dask_clu
 def test_ctrl_c_cancels_closes_the_cluster_and_writes_the_partial_table(tmp_path):
     import psutil
 
-    term = Terminal([str(BIN / "wing-sim"), "sweep", "--speeds", "30:41.5:0.5", "--modes", "2", "2", "--duration", "20",
+    # 200 s per run (~1 s of CPU each): the Ctrl-C after the second run must land mid-sweep (at 20 s a
+    # run the 24 were done at 10 runs/s before the signal came, in a fresh-clone suite run)
+    term = Terminal([str(BIN / "wing-sim"), "sweep", "--speeds", "30:41.5:0.5", "--modes", "2", "2", "--duration", "200",
                      "--jobs", "1", "--table", str(tmp_path / "partial")])
     term.wait_runs(2, timeout_s=240)
     children = psutil.Process(term.proc.pid).children(recursive=True)
