@@ -407,7 +407,8 @@ def test_connect_reaches_a_running_server(tmp_path):
     port = _free_port()
     saved = tmp_path / "received.rrd"
     server = subprocess.Popen([rs.rerun_executable(), "--bind", "127.0.0.1", "--port", str(port), "--save", str(saved)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "CI": "1"})
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env={**os.environ, "CI": "1"},
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # not inherited ignored
     try:
         deadline = time.monotonic() + 60       # the viewer binary's first start in a fresh venv is slow
         while _listening(port) != {"127.0.0.1"}:

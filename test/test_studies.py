@@ -114,6 +114,12 @@ def _run(capsys, *argv) -> str:
 
 
 # --- real processes: a dask scheduler, dask workers, the CLI on a terminal ------------------------------
+def _default_sigint():
+    """In the child: SIGINT back to its default (a suite run can leave it ignored in pytest, and an
+    ignored SIGINT is inherited: the Ctrl-C under test would then never arrive)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 class Terminal:
     """A child process with stderr on a pseudo-terminal (so the progress bar shows); reads it in a thread."""
 
@@ -125,6 +131,7 @@ class Terminal:
         master, slave = pty.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
         self.proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=slave,
+                                     preexec_fn=_default_sigint,
                                      start_new_session=True, **kwargs)
         os.close(slave)
         self.text = ""
