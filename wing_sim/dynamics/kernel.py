@@ -61,7 +61,7 @@ def _cholesky_solve(a, b, x):
 
 
 @njit(cache=True, fastmath=_FASTMATH)
-def _rhs(x, u, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q, inertia, stiffness,
+def _rhs(x, u, tail, free, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q, inertia, stiffness,
          nl_q, x_mixed, t_cross, pairs_p, pairs_q, mass, force, kq, vec, z, out):
     """out = x_t for state x = [eta, eta_t, x_a] and inputs u (see module docstring).
 
@@ -70,15 +70,26 @@ def _rhs(x, u, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q
     act on symmetric pair products packed as i <= k (pairs_p, pairs_q): nl_q (P^2, 2 Pp + Qp) maps
     [q_t q_t, q q, p p] to the q-row coefficients, x_mixed (Q^2, Pp) maps q q to the p-row ones,
     t_cross (P^2, Pp) maps q q to the mass. Without nonlinear inertia the mass inverse is minv.
+
+    free = (states, inputs, aerodynamic states) before the decoupled tail (`_decoupled_tail`);
+    tail=False leaves the tail out (its states and inputs are zero: its terms are exact zeros, and
+    out's tail entries are not written). The tail's terms are summed after the rest's, so that both
+    give the same numbers.
     """
     n = P + Q
-    m = x.shape[0]
-    nu = u.shape[0]
+    m, nu, na = x.shape[0], u.shape[0], rate_ptr.shape[0] - 1
+    mf, nuf = free[0], free[1]
+    if not tail:
+        m, nu, na = mf, nuf, free[2]
     for i in range(n):
         s = 0.0
-        for j in range(m):
+        for j in range(mf):
             s += force_mat[i, j] * x[j]
-        for j in range(nu):
+        for j in range(mf, m):
+            s += force_mat[i, j] * x[j]
+        for j in range(nuf):
+            s += Fu[i, j] * u[j]
+        for j in range(nuf, nu):
             s += Fu[i, j] * u[j]
         force[i] = s
     if inertia or stiffness:
@@ -130,14 +141,15 @@ def _rhs(x, u, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q
             for j in range(n):
                 s += minv[i, j] * force[j]
             acc[i] = s
+    mz = x.shape[0]  # z's layout is that of the whole state
     for i in range(n):
         out[i] = x[n + i]
-        z[m + i] = acc[i]
+        z[mz + i] = acc[i]
     for i in range(m):
         z[i] = x[i]
     for i in range(nu):
-        z[m + n + i] = u[i]
-    for i in range(m - 2 * n):
+        z[mz + n + i] = u[i]
+    for i in range(na):
         s = 0.0
         for k in range(rate_ptr[i], rate_ptr[i + 1]):
             s += rate_val[k] * z[rate_idx[k]]
@@ -193,36 +205,53 @@ def _split_work(work, meta, m):
 
 
 @njit(cache=True)
+def _tail_active(x, inputs, row, free):
+    """Whether the decoupled tail (`_decoupled_tail`) is on over one RK4 sub-step: any of its states in x,
+    or of its inputs in the sub-step's three input rows inputs[row:row + 3], non-zero."""
+    for i in range(free[0], x.shape[0]):
+        if x[i] != 0.0:
+            return True
+    for r in range(row, row + 3):
+        for j in range(free[1], inputs.shape[1]):
+            if inputs[r, j] != 0.0:
+                return True
+    return False
+
+
+@njit(cache=True)
 def _rk4(x, inputs, dt, substeps, ops, meta, index, work):
     """Advance x in place by `substeps` classical RK4 steps of dt / substeps (packed operands).
 
-    inputs (3 * substeps, nu): the inputs u at the start, middle and end of each sub-step.
+    inputs (3 * substeps, nu): the inputs u at the start, middle and end of each sub-step. A sub-step
+    whose tail states and inputs are all zero leaves the tail out (its states stay exactly zero).
     """
     v = _unpack(ops, meta)
     P, Q = meta[0], meta[1]
     inertia, stiffness = meta[6] != 0, meta[7] != 0
+    free = (meta[9], meta[10], meta[11])
     n = P + Q
-    m = x.shape[0]
     pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
-    w = _split_work(work, meta, m)
+    w = _split_work(work, meta, x.shape[0])
     mass = w[0].reshape(n, n)
     k1, k2, k3, k4, tmp = w[5], w[6], w[7], w[8], w[9]
     h = dt / substeps
     for step in range(substeps):
         u0, um, u1 = inputs[3 * step], inputs[3 * step + 1], inputs[3 * step + 2]
-        _rhs(x, u0, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
+        tail = _tail_active(x, inputs, 3 * step, free)
+        m = x.shape[0] if tail else free[0]
+        _rhs(x, u0, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
              v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k1)
         for i in range(m):
             tmp[i] = x[i] + 0.5 * h * k1[i]
-        _rhs(tmp, um, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
+        _rhs(tmp, um, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
              v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k2)
         for i in range(m):
             tmp[i] = x[i] + 0.5 * h * k2[i]
-        _rhs(tmp, um, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
+        _rhs(tmp, um, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
              v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k3)
         for i in range(m):
             tmp[i] = x[i] + h * k3[i]
-        _rhs(tmp, u1, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
+        _rhs(tmp, u1, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
              v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k4)
         for i in range(m):
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -256,9 +285,10 @@ def _derivative(x, u, ops, meta, index, work, out):
     v = _unpack(ops, meta)
     P, Q = meta[0], meta[1]
     n = P + Q
+    free = (meta[9], meta[10], meta[11])
     pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
     w = _split_work(work, meta, x.shape[0])
-    _rhs(x, u, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, meta[6] != 0, meta[7] != 0,
+    _rhs(x, u, True, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, meta[6] != 0, meta[7] != 0,
          v[5], v[6], v[7], pairs_p, pairs_q, w[0].reshape(n, n), w[1], w[2], w[3], w[4], out)
 
 
@@ -311,8 +341,9 @@ class FastRHS:
         self._poly = [np.concatenate([f.ravel(), fu.ravel(), mass.ravel(), rates[rows, cols]])
                       for f, fu, mass, rates in parts]
         ptr = np.searchsorted(rows, np.arange(na + 1))
-        self.meta = np.array([P, Q, na, nu, len(pairs_p), len(pairs_q), int(inertia), int(stiffness), len(rows)],
-                             dtype=np.int64)
+        self.free = _decoupled_tail(model, rows, cols)
+        self.meta = np.array([P, Q, na, nu, len(pairs_p), len(pairs_q), int(inertia), int(stiffness), len(rows),
+                              *self.free], dtype=np.int64)
         self.index = np.concatenate([pairs_p.ravel(), pairs_q.ravel(), ptr, cols]).astype(np.int64)
         linear = self._poly[0].size
         self.ops = np.zeros(linear + n * n + nl_q.size + x_mixed.size + t_cross.size)
@@ -390,6 +421,27 @@ class FastRHS:
         held = self._held_inputs(0.0, substeps)  # scratch: filled per tick by the kernel
         _rk4_record_gust(x, np.ascontiguousarray(u, dtype=float), int(gust_index), gust_ticks, fractions, dt_s,
                          substeps, int(every), self.ops, self.meta, self.index, self.work, held, out)
+
+
+def _decoupled_tail(model, rows: np.ndarray, cols: np.ndarray) -> tuple[int, int, int]:
+    """(states, inputs, aerodynamic states) before the model's gust tail: the trailing inputs from
+    `model.gust_input` on and the Kuessner states `model.gust_states`, when they are the last
+    aerodynamic states and the rate matrix's pattern (rows, cols over z = [x, eta_tt, u]) couples them
+    to nothing else. While the tail's states and inputs are zero its states stay exactly zero and every
+    term it adds is an exact zero, so the kernel leaves it out (`_rk4`). Otherwise there is no tail:
+    (n_states, n_inputs, n_aero_states)."""
+    m, nu, na, n = model.n_states, model.n_inputs, model.n_aero_states, model.n_modes
+    whole = (m, nu, na)
+    states, first_input = np.asarray(model.gust_states, dtype=int), model.gust_input
+    na_free = na - states.size
+    if states.size == 0 or not np.array_equal(states, np.arange(na_free, na)) or not 0 <= first_input < nu:
+        return whole
+    in_tail = np.zeros(m + n + nu, dtype=bool)  # z entries of the tail: its states and its inputs
+    in_tail[2 * n + na_free:m] = True
+    in_tail[m + n + first_input:] = True
+    if np.any((rows >= na_free) != in_tail[cols]):  # a tail row reads the rest, or another row the tail
+        return whole
+    return m - states.size, int(first_input), int(na_free)
 
 
 def _pack_nonlinear(nl, P: int, Q: int):
