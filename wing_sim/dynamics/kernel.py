@@ -33,228 +33,207 @@ __all__ = ["FastRHS"]
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
+# meta: the sizes and the layout of the flat buffers (FastRHS._layout), read by index in compiled code
+(_P, _Q, _NA, _NU, _NPP, _NPQ, _INERTIA, _STIFFNESS, _NNZ, _MF, _NUF, _NAF,  # sizes; free part (_decoupled_tail)
+ _O_FU, _O_MASS_LIN, _O_RATE, _O_MINV, _O_NLQ, _O_XMIXED, _O_TCROSS,  # operands in ops (F at 0)
+ _I_PAIRS_Q, _I_PTR, _I_COLS,  # index: pairs_p at 0
+ _W_FORCE, _W_KQ, _W_VEC, _W_Z, _W_K1, _W_K2, _W_K3, _W_K4, _W_TMP) = range(31)  # work: the mass at 0
+_META_SIZE = 31
+
+
 @njit(cache=True, fastmath=_FASTMATH)
-def _cholesky_solve(a, b, x):
-    """Solve a x = b for SPD a (overwritten by its Cholesky factor)."""
-    n = a.shape[0]
+def _cholesky_solve(w, a, b, x, n):
+    """Solve A x = b for SPD A (n x n at w[a:], row-major; overwritten by its Cholesky factor), b at w[b:],
+    x into w[x:]."""
     for j in range(n):
-        s = a[j, j]
+        s = w[a + j * n + j]
         for k in range(j):
-            s -= a[j, k] * a[j, k]
+            s -= w[a + j * n + k] * w[a + j * n + k]
         d = np.sqrt(s)
-        a[j, j] = d
+        w[a + j * n + j] = d
         for i in range(j + 1, n):
-            s = a[i, j]
+            s = w[a + i * n + j]
             for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s / d
+                s -= w[a + i * n + k] * w[a + j * n + k]
+            w[a + i * n + j] = s / d
     for i in range(n):
-        s = b[i]
+        s = w[b + i]
         for k in range(i):
-            s -= a[i, k] * x[k]
-        x[i] = s / a[i, i]
+            s -= w[a + i * n + k] * w[x + k]
+        w[x + i] = s / w[a + i * n + i]
     for i in range(n - 1, -1, -1):
-        s = x[i]
+        s = w[x + i]
         for k in range(i + 1, n):
-            s -= a[k, i] * x[k]
-        x[i] = s / a[i, i]
+            s -= w[a + k * n + i] * w[x + k]
+        w[x + i] = s / w[a + i * n + i]
+
+
+@njit(cache=True)
+def _input(inputs, row, j):
+    """Input j at RK4 input point `row`: inputs (3 * substeps, nu) sampled, or (nu,) held."""
+    if inputs.ndim == 1:  # resolved when compiling: one specialisation per layout
+        return inputs[j]
+    return inputs[row, j]
 
 
 @njit(cache=True, fastmath=_FASTMATH)
-def _rhs(x, u, tail, free, force_mat, Fu, minv, mass_lin, rate_ptr, rate_idx, rate_val, P, Q, inertia, stiffness,
-         nl_q, x_mixed, t_cross, pairs_p, pairs_q, mass, force, kq, vec, z, out):
-    """out = x_t for state x = [eta, eta_t, x_a] and inputs u (see module docstring).
+def _rhs(xb, xo, inputs, row, tail, ops, meta, index, w, out):
+    """w[out:out + m] = x_t for the state x = xb[xo:xo + m] = [eta, eta_t, x_a] and the inputs at `row`
+    (`_input`); every operand is read in place from the flat buffers (layout: FastRHS._layout).
 
-    force_mat = [Kq - K0 | Cq - C0 | E] acts on x; the aerodynamic state rates are one sparse
-    (CSR) product of [A B0 B1 B2 Bu] reordered to act on z = [x, eta_tt, u]. Nonlinear tensors
-    act on symmetric pair products packed as i <= k (pairs_p, pairs_q): nl_q (P^2, 2 Pp + Qp) maps
-    [q_t q_t, q q, p p] to the q-row coefficients, x_mixed (Q^2, Pp) maps q q to the p-row ones,
-    t_cross (P^2, Pp) maps q q to the mass. Without nonlinear inertia the mass inverse is minv.
+    ops holds F = [Kq - K0 | Cq - C0 | E] (n x m) acting on x, Fu (n x nu) on u, M0 - Mq, the
+    aerodynamic state rates as one sparse (CSR) product of [A B0 B1 B2 Bu] reordered to act on
+    z = [x, eta_tt, u] (values here, row pointers and columns in index), the mass inverse (used
+    without nonlinear inertia), and the nonlinear tensors acting on symmetric pair products packed as
+    i <= k (pairs_p, pairs_q in index): nl_q (P^2, 2 Pp + Qp) maps [q_t q_t, q q, p p] to the q-row
+    coefficients, x_mixed (Q^2, Pp) maps q q to the p-row ones, t_cross (P^2, Pp) maps q q to the mass.
 
-    free = (states, inputs, aerodynamic states) before the decoupled tail (`_decoupled_tail`);
-    tail=False leaves the tail out (its states and inputs are zero: its terms are exact zeros, and
-    out's tail entries are not written). The tail's terms are summed after the rest's, so that both
-    give the same numbers.
+    tail=False leaves the decoupled tail (`_decoupled_tail`) out: its states and inputs are zero, its
+    terms exact zeros, and out's tail entries are not written. The tail's terms are summed after the
+    rest's, so that both give the same numbers.
     """
+    P, Q, na, nu = meta[_P], meta[_Q], meta[_NA], meta[_NU]
     n = P + Q
-    m, nu, na = x.shape[0], u.shape[0], rate_ptr.shape[0] - 1
-    mf, nuf = free[0], free[1]
-    if not tail:
-        m, nu, na = mf, nuf, free[2]
+    m = 2 * n + na
+    mf, nuf = meta[_MF], meta[_NUF]
+    me, nue, nae = (m, nu, na) if tail else (mf, nuf, meta[_NAF])
+    force, fu = meta[_W_FORCE], meta[_O_FU]
     for i in range(n):
         s = 0.0
+        r = i * m
         for j in range(mf):
-            s += force_mat[i, j] * x[j]
-        for j in range(mf, m):
-            s += force_mat[i, j] * x[j]
+            s += ops[r + j] * xb[xo + j]
+        for j in range(mf, me):
+            s += ops[r + j] * xb[xo + j]
+        r = fu + i * nu
         for j in range(nuf):
-            s += Fu[i, j] * u[j]
-        for j in range(nuf, nu):
-            s += Fu[i, j] * u[j]
-        force[i] = s
+            s += ops[r + j] * _input(inputs, row, j)
+        for j in range(nuf, nue):
+            s += ops[r + j] * _input(inputs, row, j)
+        w[force + i] = s
+    inertia, stiffness = meta[_INERTIA] != 0, meta[_STIFFNESS] != 0
+    npp, vec = meta[_NPP], meta[_W_VEC]
     if inertia or stiffness:
-        npp = pairs_p.shape[0]
+        npq, iq, kq = meta[_NPQ], meta[_I_PAIRS_Q], meta[_W_KQ]
         for c in range(npp):
-            i, k = pairs_p[c, 0], pairs_p[c, 1]
-            vec[c] = x[n + i] * x[n + k]
-            vec[npp + c] = x[i] * x[k]
-        for c in range(pairs_q.shape[0]):
-            vec[2 * npp + c] = x[P + pairs_q[c, 0]] * x[P + pairs_q[c, 1]]
-        nv = vec.shape[0]
+            i, k = index[2 * c], index[2 * c + 1]
+            w[vec + c] = xb[xo + n + i] * xb[xo + n + k]
+            w[vec + npp + c] = xb[xo + i] * xb[xo + k]
+        for c in range(npq):
+            w[vec + 2 * npp + c] = xb[xo + P + index[iq + 2 * c]] * xb[xo + P + index[iq + 2 * c + 1]]
+        nv = 2 * npp + npq
+        o = meta[_O_NLQ]
         for r in range(P * P):
             s = 0.0
             for c in range(nv):
-                s += nl_q[r, c] * vec[c]
-            kq[r] = s
+                s += ops[o + r * nv + c] * w[vec + c]
+            w[kq + r] = s
         for j in range(P):
             s = 0.0
             for i in range(P):
-                s += kq[j * P + i] * x[i]
-            force[j] -= s
+                s += w[kq + j * P + i] * xb[xo + i]
+            w[force + j] -= s
         if stiffness:
+            o = meta[_O_XMIXED]
             for a in range(Q):
                 s = 0.0
                 for b in range(Q):
                     t = 0.0
                     for c in range(npp):
-                        t += x_mixed[a * Q + b, c] * vec[npp + c]
-                    s += t * x[P + b]
-                force[P + a] -= s
-    acc = out[n:2 * n]
-    if inertia:
-        npp = pairs_p.shape[0]
-        for i in range(n):
-            for j in range(n):
-                mass[i, j] = mass_lin[i, j]
+                        t += ops[o + (a * Q + b) * npp + c] * w[vec + npp + c]
+                    s += t * xb[xo + P + b]
+                w[force + P + a] -= s
+    acc = out + n
+    if inertia:  # the mass M0 - Mq + M_nl(q) at w[0:n * n], factorised in place
+        o = meta[_O_MASS_LIN]
+        for i in range(n * n):
+            w[i] = ops[o + i]
+        o = meta[_O_TCROSS]
         for j in range(P):
             for l in range(j, P):
                 s = 0.0
                 for c in range(npp):
-                    s += t_cross[j * P + l, c] * vec[npp + c]
-                mass[j, l] += s
+                    s += ops[o + (j * P + l) * npp + c] * w[vec + npp + c]
+                w[j * n + l] += s
                 if l != j:
-                    mass[l, j] += s
-        _cholesky_solve(mass, force, acc)
+                    w[l * n + j] += s
+        _cholesky_solve(w, 0, force, acc, n)
     else:
+        o = meta[_O_MINV]
         for i in range(n):
             s = 0.0
             for j in range(n):
-                s += minv[i, j] * force[j]
-            acc[i] = s
-    mz = x.shape[0]  # z's layout is that of the whole state
+                s += ops[o + i * n + j] * w[force + j]
+            w[acc + i] = s
+    z = meta[_W_Z]  # z's layout is that of the whole state
     for i in range(n):
-        out[i] = x[n + i]
-        z[mz + i] = acc[i]
-    for i in range(m):
-        z[i] = x[i]
-    for i in range(nu):
-        z[mz + n + i] = u[i]
-    for i in range(na):
+        w[out + i] = xb[xo + n + i]
+        w[z + m + i] = w[acc + i]
+    for i in range(me):
+        w[z + i] = xb[xo + i]
+    for i in range(nue):
+        w[z + m + n + i] = _input(inputs, row, i)
+    ptr, cols, rate = meta[_I_PTR], meta[_I_COLS], meta[_O_RATE]
+    for i in range(nae):
         s = 0.0
-        for k in range(rate_ptr[i], rate_ptr[i + 1]):
-            s += rate_val[k] * z[rate_idx[k]]
-        out[2 * n + i] = s
+        for k in range(index[ptr + i], index[ptr + i + 1]):
+            s += ops[rate + k] * w[z + index[cols + k]]
+        w[out + 2 * n + i] = s
 
 
 @njit(cache=True)
-def _view(buf, offset, rows, cols):
-    return buf[offset:offset + rows * cols].reshape(rows, cols), offset + rows * cols
-
-
-@njit(cache=True)
-def _unpack(ops, meta):
-    """Views of the packed operand buffer (layout: FastRHS.__init__), as a tuple (no list allocation)."""
-    P, Q, na, nu, npp, npq, nnz = meta[0], meta[1], meta[2], meta[3], meta[4], meta[5], meta[8]
-    n = P + Q
-    m = 2 * n + na
-    force_mat, o = _view(ops, 0, n, m)
-    fu, o = _view(ops, o, n, nu)
-    mass_lin, o = _view(ops, o, n, n)
-    rate_val, o = _view(ops, o, 1, nnz)
-    minv, o = _view(ops, o, n, n)
-    nl_q, o = _view(ops, o, P * P, 2 * npp + npq)
-    x_mixed, o = _view(ops, o, Q * Q, npp)
-    t_cross, o = _view(ops, o, P * P, npp)
-    return force_mat, fu, minv, mass_lin, rate_val, nl_q, x_mixed, t_cross
-
-
-@njit(cache=True)
-def _split_index(index, meta):
-    """Views of the int64 index buffer: symmetric pairs (i <= k) of bending and torsion modes, CSR ptr, cols."""
-    na, npp, npq = meta[2], meta[4], meta[5]
-    pairs_p = index[:2 * npp].reshape(npp, 2)
-    pairs_q = index[2 * npp:2 * (npp + npq)].reshape(npq, 2)
-    rate_ptr = index[2 * (npp + npq):2 * (npp + npq) + na + 1]
-    rate_idx = index[2 * (npp + npq) + na + 1:]
-    return pairs_p, pairs_q, rate_ptr, rate_idx
-
-
-@njit(cache=True)
-def _split_work(work, meta, m):
-    """Scratch vectors: mass (n*n), force, kq, vec, z, and the RK4 stages k1..k4, tmp."""
-    P, Q, npp, npq = meta[0], meta[1], meta[4], meta[5]
-    n = P + Q
-    o1 = n * n
-    o2 = o1 + n
-    o3 = o2 + P * P
-    o4 = o3 + 2 * npp + npq
-    o5 = o4 + m + n + meta[3]
-    return (work[:o1], work[o1:o2], work[o2:o3], work[o3:o4], work[o4:o5], work[o5:o5 + m],
-            work[o5 + m:o5 + 2 * m], work[o5 + 2 * m:o5 + 3 * m], work[o5 + 3 * m:o5 + 4 * m],
-            work[o5 + 4 * m:o5 + 5 * m])
-
-
-@njit(cache=True)
-def _tail_active(x, inputs, row, free):
+def _tail_active(x, inputs, row, meta):
     """Whether the decoupled tail (`_decoupled_tail`) is on over one RK4 sub-step: any of its states in x,
-    or of its inputs in the sub-step's three input rows inputs[row:row + 3], non-zero."""
-    for i in range(free[0], x.shape[0]):
+    or of its inputs at the sub-step's three input points row, row + 1, row + 2, non-zero."""
+    for i in range(meta[_MF], x.shape[0]):
         if x[i] != 0.0:
             return True
     for r in range(row, row + 3):
-        for j in range(free[1], inputs.shape[1]):
-            if inputs[r, j] != 0.0:
+        for j in range(meta[_NUF], meta[_NU]):
+            if _input(inputs, r, j) != 0.0:
                 return True
     return False
 
 
 @njit(cache=True)
-def _rk4(x, inputs, dt, substeps, ops, meta, index, work):
-    """Advance x in place by `substeps` classical RK4 steps of dt / substeps (packed operands).
+def _inputs_fit(x, inputs, substeps, meta):
+    """x has n_states entries and inputs is (nu,) or (3 * substeps, nu)."""
+    m = 2 * (meta[_P] + meta[_Q]) + meta[_NA]
+    if x.shape[0] != m or inputs.shape[inputs.ndim - 1] != meta[_NU]:
+        return False
+    return inputs.ndim == 1 or inputs.shape[0] == 3 * substeps
 
-    inputs (3 * substeps, nu): the inputs u at the start, middle and end of each sub-step. A sub-step
-    whose tail states and inputs are all zero leaves the tail out (its states stay exactly zero).
+
+@njit(cache=True)
+def _rk4(x, inputs, dt, substeps, ops, meta, index, work):
+    """Advance x in place by `substeps` classical RK4 steps of dt / substeps (flat operands, `_rhs`).
+
+    inputs (3 * substeps, nu): the inputs u at the start, middle and end of each sub-step, or (nu,)
+    held. A sub-step whose tail states and inputs are all zero leaves the tail out (its states stay
+    exactly zero). Returns False, changing nothing, when x or inputs has the wrong shape.
     """
-    v = _unpack(ops, meta)
-    P, Q = meta[0], meta[1]
-    inertia, stiffness = meta[6] != 0, meta[7] != 0
-    free = (meta[9], meta[10], meta[11])
-    n = P + Q
-    pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
-    w = _split_work(work, meta, x.shape[0])
-    mass = w[0].reshape(n, n)
-    k1, k2, k3, k4, tmp = w[5], w[6], w[7], w[8], w[9]
+    if not _inputs_fit(x, inputs, substeps, meta):
+        return False
+    k1, k2, k3, k4, tmp = meta[_W_K1], meta[_W_K2], meta[_W_K3], meta[_W_K4], meta[_W_TMP]
     h = dt / substeps
+    w = work
     for step in range(substeps):
-        u0, um, u1 = inputs[3 * step], inputs[3 * step + 1], inputs[3 * step + 2]
-        tail = _tail_active(x, inputs, 3 * step, free)
-        m = x.shape[0] if tail else free[0]
-        _rhs(x, u0, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
-             v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k1)
+        row = 3 * step
+        tail = _tail_active(x, inputs, row, meta)
+        m = x.shape[0] if tail else meta[_MF]
+        _rhs(x, 0, inputs, row, tail, ops, meta, index, w, k1)
         for i in range(m):
-            tmp[i] = x[i] + 0.5 * h * k1[i]
-        _rhs(tmp, um, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
-             v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k2)
+            w[tmp + i] = x[i] + 0.5 * h * w[k1 + i]
+        _rhs(w, tmp, inputs, row + 1, tail, ops, meta, index, w, k2)
         for i in range(m):
-            tmp[i] = x[i] + 0.5 * h * k2[i]
-        _rhs(tmp, um, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
-             v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k3)
+            w[tmp + i] = x[i] + 0.5 * h * w[k2 + i]
+        _rhs(w, tmp, inputs, row + 1, tail, ops, meta, index, w, k3)
         for i in range(m):
-            tmp[i] = x[i] + h * k3[i]
-        _rhs(tmp, u1, tail, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, inertia, stiffness,
-             v[5], v[6], v[7], pairs_p, pairs_q, mass, w[1], w[2], w[3], w[4], k4)
+            w[tmp + i] = x[i] + h * w[k3 + i]
+        _rhs(w, tmp, inputs, row + 2, tail, ops, meta, index, w, k4)
         for i in range(m):
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            x[i] += h / 6.0 * (w[k1 + i] + 2.0 * w[k2 + i] + 2.0 * w[k3 + i] + w[k4 + i])
+    return True
 
 
 @njit(cache=True)
@@ -281,15 +260,11 @@ def _rk4_record_gust(x, held, gust_index, gust, fractions, dt, substeps, every, 
 
 @njit(cache=True)
 def _derivative(x, u, ops, meta, index, work, out):
-    """out = x_t: one right-hand-side evaluation through the packed operands."""
-    v = _unpack(ops, meta)
-    P, Q = meta[0], meta[1]
-    n = P + Q
-    free = (meta[9], meta[10], meta[11])
-    pairs_p, pairs_q, rate_ptr, rate_idx = _split_index(index, meta)
-    w = _split_work(work, meta, x.shape[0])
-    _rhs(x, u, True, free, v[0], v[1], v[2], v[3], rate_ptr, rate_idx, v[4][0], P, Q, meta[6] != 0, meta[7] != 0,
-         v[5], v[6], v[7], pairs_p, pairs_q, w[0].reshape(n, n), w[1], w[2], w[3], w[4], out)
+    """out = x_t: one right-hand-side evaluation (the tail included) through the flat operands."""
+    k1 = meta[_W_K1]
+    _rhs(x, 0, u, 0, True, ops, meta, index, work, k1)
+    for i in range(x.shape[0]):
+        out[i] = work[k1 + i]
 
 
 def _linear_operands(model, aerodynamics: bool, damping: bool) -> list[tuple[np.ndarray, ...]]:
@@ -320,9 +295,10 @@ class FastRHS:
     """Precomputed operands of one AeroelasticModel and a compiled RK4 step over them.
 
     aerodynamics=False: the beam in vacuo (no aerodynamic loads, aerodynamic states frozen at
-    zero); damping=False: no structural damping. All operands live in one flat float64 buffer
-    (views per operand) and one int64 index buffer, so that a compiled call takes a handful of
-    arguments (numba's dispatch costs ~0.1 us each).
+    zero); damping=False: no structural damping. All operands live in one flat float64 buffer, the
+    index lists in one int64 buffer and the scratch vectors in a third, read in place at the offsets
+    in `meta` (`_layout`): a compiled call takes a handful of arguments (numba's dispatch costs
+    ~0.06 us per array) and makes no views (~20 ns each).
     """
 
     def __init__(self, model, aerodynamics: bool = True, damping: bool = True):
@@ -342,16 +318,16 @@ class FastRHS:
                       for f, fu, mass, rates in parts]
         ptr = np.searchsorted(rows, np.arange(na + 1))
         self.free = _decoupled_tail(model, rows, cols)
-        self.meta = np.array([P, Q, na, nu, len(pairs_p), len(pairs_q), int(inertia), int(stiffness), len(rows),
-                              *self.free], dtype=np.int64)
         self.index = np.concatenate([pairs_p.ravel(), pairs_q.ravel(), ptr, cols]).astype(np.int64)
         linear = self._poly[0].size
-        self.ops = np.zeros(linear + n * n + nl_q.size + x_mixed.size + t_cross.size)
+        self.ops = np.concatenate([np.zeros(linear + n * n), nl_q.ravel(), x_mixed.ravel(), t_cross.ravel()])
         self._linear = self.ops[:linear]
         self._mass_lin = self.ops[n * m + n * nu:n * m + n * nu + n * n].reshape(n, n)
         self._minv = self.ops[linear:linear + n * n].reshape(n, n)
-        self.ops[linear + n * n:] = np.concatenate([nl_q.ravel(), x_mixed.ravel(), t_cross.ravel()])
-        self.work = np.zeros(n * n + n + P * P + nl_q.shape[1] + (m + n + nu) + 5 * m)
+        self.meta, ops_size, index_size, work_size = _layout(P, Q, na, nu, len(pairs_p), len(pairs_q), inertia,
+                                                             stiffness, len(rows), self.free)
+        assert (self.ops.size, self.index.size) == (ops_size, index_size)
+        self.work = np.zeros(work_size)
         self.airspeed_mps = None
         self._held = {}
 
@@ -373,43 +349,46 @@ class FastRHS:
         u = np.zeros(self.n_inputs) if u is None else np.ascontiguousarray(u, dtype=float)
         if u.shape != (self.n_inputs,):
             raise ValueError(f"u: expected ({self.n_inputs},), got {u.shape}")
+        if x.shape != (self.n_states,):
+            raise ValueError(f"x: expected ({self.n_states},), got {x.shape}")
         out = np.empty(self.n_states) if out is None else out
         _derivative(x, u, self.ops, self.meta, self.index, self.work, out)
         return out
 
-    def _held_inputs(self, u: np.ndarray, substeps: int) -> np.ndarray:
+    def _held_inputs(self, u, substeps: int) -> np.ndarray:
         held = self._held.get(substeps)
         if held is None:
             held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
         held[:] = u
         return held
 
+    def _shape_error(self, x: np.ndarray, u: np.ndarray, substeps: int) -> ValueError:
+        if np.shape(x) != (self.n_states,):
+            return ValueError(f"x: expected ({self.n_states},), got {np.shape(x)}")
+        return ValueError(f"u: expected ({self.n_inputs},) or ({3 * substeps}, {self.n_inputs}), got {np.shape(u)}")
+
     def step(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, dt_s: float, substeps: int = 1) -> None:
         """Advance x (float64, contiguous) in place by dt_s with `substeps` RK4 steps at fixed U.
 
         u: inputs (n_inputs) held over the step, or a float64 C-contiguous array (3 * substeps,
         n_inputs) of the inputs at the start, middle and end of every sub-step (a smoothly varying
-        actuator keeps RK4's order). The hot path does no conversion: pass float64 arrays.
+        actuator keeps RK4's order). The hot path does no conversion: pass float64 arrays (the
+        compiled step checks the shapes).
         """
         if airspeed_mps != self.airspeed_mps:
             self.set_airspeed(airspeed_mps)
-        if u.ndim == 1:  # _held_inputs inline: one Python call less per step on this hot path
-            held = self._held.get(substeps)
-            if held is None:
-                held = self._held[substeps] = np.zeros((3 * substeps, self.n_inputs))
-            held[:] = u
-            u = held
-        elif u.shape != (3 * substeps, self.n_inputs):
-            raise ValueError(f"u: expected ({self.n_inputs},) or ({3 * substeps}, {self.n_inputs}), got {u.shape}")
-        _rk4(x, u, dt_s, substeps, self.ops, self.meta, self.index, self.work)
+        if not _rk4(x, u, dt_s, substeps, self.ops, self.meta, self.index, self.work):
+            raise self._shape_error(x, u, substeps)
 
     def record(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, dt_s: float, substeps: int,
                out: np.ndarray) -> None:
         """len(out) consecutive `step`s of dt_s at held inputs u (n_inputs), x copied into out[k] after each."""
         if airspeed_mps != self.airspeed_mps:
             self.set_airspeed(airspeed_mps)
-        held = self._held_inputs(u, substeps)
-        _rk4_record(x, held, dt_s, substeps, out.shape[0], self.ops, self.meta, self.index, self.work, out)
+        u = np.ascontiguousarray(u, dtype=float)
+        if u.shape != (self.n_inputs,) or np.shape(x) != (self.n_states,):
+            raise self._shape_error(x, u, substeps)
+        _rk4_record(x, u, dt_s, substeps, out.shape[0], self.ops, self.meta, self.index, self.work, out)
 
     def record_gust(self, x: np.ndarray, airspeed_mps: float, u: np.ndarray, gust_index: int, gust_ticks: np.ndarray,
                     fractions: np.ndarray, dt_s: float, substeps: int, every: int, out: np.ndarray) -> None:
@@ -421,6 +400,29 @@ class FastRHS:
         held = self._held_inputs(0.0, substeps)  # scratch: filled per tick by the kernel
         _rk4_record_gust(x, np.ascontiguousarray(u, dtype=float), int(gust_index), gust_ticks, fractions, dt_s,
                          substeps, int(every), self.ops, self.meta, self.index, self.work, held, out)
+
+
+def _layout(P: int, Q: int, na: int, nu: int, npp: int, npq: int, inertia: bool, stiffness: bool, nnz: int,
+            free: tuple[int, int, int]) -> tuple[np.ndarray, int]:
+    """(meta, sizes of ops, index, work): the sizes, and where each operand, index list and scratch vector starts in
+    the flat buffers ops, index and work, in the order of the _P.._W_TMP constants."""
+    n, nv = P + Q, 2 * npp + npq
+    m = 2 * n + na
+
+    def starts(first: int, sizes: list[int]) -> tuple[list[int], int]:
+        out, o = [], first
+        for size in sizes:
+            out.append(o)
+            o += size
+        return out, o
+
+    # ops: F (n, m) | Fu (n, nu) | M0 - Mq (n, n) | rate values | mass inverse | nl_q | x_mixed | t_cross
+    o_ops, ops_size = starts(n * m, [n * nu, n * n, nnz, n * n, P * P * nv, Q * Q * npp, P * P * npp])
+    o_index, index_size = starts(2 * npp, [2 * npq, na + 1, nnz])  # pairs_p | pairs_q | CSR row pointers | columns
+    o_work, size = starts(n * n, [n, P * P, nv, m + n + nu, m, m, m, m, m])  # mass | force kq vec z k1-k4 tmp
+    meta = [P, Q, na, nu, npp, npq, int(inertia), int(stiffness), nnz, *free, *o_ops, *o_index, *o_work]
+    assert len(meta) == _META_SIZE
+    return np.array(meta, dtype=np.int64), ops_size, index_size, size
 
 
 def _decoupled_tail(model, rows: np.ndarray, cols: np.ndarray) -> tuple[int, int, int]:
