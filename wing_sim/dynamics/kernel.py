@@ -17,12 +17,19 @@ inputs, then whatever a model appends): nothing here assumes 3F. `aerodynamics=F
 aerodynamic term (the beam in vacuo; the aerodynamic states stay at zero), `damping=False` the
 structural damping. The mass matrix M0 - Mq + M_nl(q) is symmetric positive definite, solved by an
 in-place Cholesky factorisation; without nonlinear inertia its inverse is formed once per airspeed.
-No allocation in the hot path. Compilation is cached on disk (numba cache=True).
+
+The gust lift (`aero.gust`: the Kuessner states and w_g, the last states and input) is a decoupled
+tail: a sub-step whose tail states and inputs are all zero leaves it out, with the same loops and
+shorter trip counts, so a run without a gust costs what it did before the gust input existed.
+Operands, index lists and scratch live in three flat buffers read in place at the offsets of one
+layout table (`_layout`); no views, no allocation in the hot path, every offset index unsigned so
+that the loops vectorise. Compilation is cached on disk (numba cache=True).
 """
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numba import uint64 as _u  # unsigned indices: no negative-index wraparound, so loops vectorise
 
 from wing_sim.aero.base import airspeed_polynomial
 
@@ -44,28 +51,29 @@ _META_SIZE = 31
 @njit(cache=True, fastmath=_FASTMATH)
 def _cholesky_solve(w, a, b, x, n):
     """Solve A x = b for SPD A (n x n at w[a:], row-major; overwritten by its Cholesky factor), b at w[b:],
-    x into w[x:]."""
+    x into w[x:]. Every index is cast to unsigned (_u): numba then skips its negative-index fix-up, which
+    would keep LLVM from vectorising the loops over offset indices."""
     for j in range(n):
-        s = w[a + j * n + j]
+        s = w[_u(a + j * n + j)]
         for k in range(j):
-            s -= w[a + j * n + k] * w[a + j * n + k]
+            s -= w[_u(a + j * n + k)] * w[_u(a + j * n + k)]
         d = np.sqrt(s)
-        w[a + j * n + j] = d
+        w[_u(a + j * n + j)] = d
         for i in range(j + 1, n):
-            s = w[a + i * n + j]
+            s = w[_u(a + i * n + j)]
             for k in range(j):
-                s -= w[a + i * n + k] * w[a + j * n + k]
-            w[a + i * n + j] = s / d
+                s -= w[_u(a + i * n + k)] * w[_u(a + j * n + k)]
+            w[_u(a + i * n + j)] = s / d
     for i in range(n):
-        s = w[b + i]
+        s = w[_u(b + i)]
         for k in range(i):
-            s -= w[a + i * n + k] * w[x + k]
-        w[x + i] = s / w[a + i * n + i]
+            s -= w[_u(a + i * n + k)] * w[_u(x + k)]
+        w[_u(x + i)] = s / w[_u(a + i * n + i)]
     for i in range(n - 1, -1, -1):
-        s = w[x + i]
+        s = w[_u(x + i)]
         for k in range(i + 1, n):
-            s -= w[a + k * n + i] * w[x + k]
-        w[x + i] = s / w[a + i * n + i]
+            s -= w[_u(a + k * n + i)] * w[_u(x + k)]
+        w[_u(x + i)] = s / w[_u(a + i * n + i)]
 
 
 @njit(cache=True)
@@ -102,37 +110,37 @@ def _rhs(xb, xo, inputs, row, tail, ops, meta, index, w, out):
         s = 0.0
         r = i * m
         for j in range(mf):
-            s += ops[r + j] * xb[xo + j]
+            s += ops[_u(r + j)] * xb[_u(xo + j)]
         for j in range(mf, me):
-            s += ops[r + j] * xb[xo + j]
+            s += ops[_u(r + j)] * xb[_u(xo + j)]
         r = fu + i * nu
         for j in range(nuf):
-            s += ops[r + j] * _input(inputs, row, j)
+            s += ops[_u(r + j)] * _input(inputs, row, j)
         for j in range(nuf, nue):
-            s += ops[r + j] * _input(inputs, row, j)
-        w[force + i] = s
+            s += ops[_u(r + j)] * _input(inputs, row, j)
+        w[_u(force + i)] = s
     inertia, stiffness = meta[_INERTIA] != 0, meta[_STIFFNESS] != 0
     npp, vec = meta[_NPP], meta[_W_VEC]
     if inertia or stiffness:
         npq, iq, kq = meta[_NPQ], meta[_I_PAIRS_Q], meta[_W_KQ]
         for c in range(npp):
-            i, k = index[2 * c], index[2 * c + 1]
-            w[vec + c] = xb[xo + n + i] * xb[xo + n + k]
-            w[vec + npp + c] = xb[xo + i] * xb[xo + k]
+            i, k = index[_u(2 * c)], index[_u(2 * c + 1)]
+            w[_u(vec + c)] = xb[_u(xo + n + i)] * xb[_u(xo + n + k)]
+            w[_u(vec + npp + c)] = xb[_u(xo + i)] * xb[_u(xo + k)]
         for c in range(npq):
-            w[vec + 2 * npp + c] = xb[xo + P + index[iq + 2 * c]] * xb[xo + P + index[iq + 2 * c + 1]]
+            w[_u(vec + 2 * npp + c)] = xb[_u(xo + P + index[_u(iq + 2 * c)])] * xb[_u(xo + P + index[_u(iq + 2 * c + 1)])]
         nv = 2 * npp + npq
         o = meta[_O_NLQ]
         for r in range(P * P):
             s = 0.0
             for c in range(nv):
-                s += ops[o + r * nv + c] * w[vec + c]
-            w[kq + r] = s
+                s += ops[_u(o + r * nv + c)] * w[_u(vec + c)]
+            w[_u(kq + r)] = s
         for j in range(P):
             s = 0.0
             for i in range(P):
-                s += w[kq + j * P + i] * xb[xo + i]
-            w[force + j] -= s
+                s += w[_u(kq + j * P + i)] * xb[_u(xo + i)]
+            w[_u(force + j)] -= s
         if stiffness:
             o = meta[_O_XMIXED]
             for a in range(Q):
@@ -140,45 +148,45 @@ def _rhs(xb, xo, inputs, row, tail, ops, meta, index, w, out):
                 for b in range(Q):
                     t = 0.0
                     for c in range(npp):
-                        t += ops[o + (a * Q + b) * npp + c] * w[vec + npp + c]
-                    s += t * xb[xo + P + b]
-                w[force + P + a] -= s
+                        t += ops[_u(o + (a * Q + b) * npp + c)] * w[_u(vec + npp + c)]
+                    s += t * xb[_u(xo + P + b)]
+                w[_u(force + P + a)] -= s
     acc = out + n
     if inertia:  # the mass M0 - Mq + M_nl(q) at w[0:n * n], factorised in place
         o = meta[_O_MASS_LIN]
         for i in range(n * n):
-            w[i] = ops[o + i]
+            w[i] = ops[_u(o + i)]
         o = meta[_O_TCROSS]
         for j in range(P):
             for l in range(j, P):
                 s = 0.0
                 for c in range(npp):
-                    s += ops[o + (j * P + l) * npp + c] * w[vec + npp + c]
-                w[j * n + l] += s
+                    s += ops[_u(o + (j * P + l) * npp + c)] * w[_u(vec + npp + c)]
+                w[_u(j * n + l)] += s
                 if l != j:
-                    w[l * n + j] += s
+                    w[_u(l * n + j)] += s
         _cholesky_solve(w, 0, force, acc, n)
     else:
         o = meta[_O_MINV]
         for i in range(n):
             s = 0.0
             for j in range(n):
-                s += ops[o + i * n + j] * w[force + j]
-            w[acc + i] = s
+                s += ops[_u(o + i * n + j)] * w[_u(force + j)]
+            w[_u(acc + i)] = s
     z = meta[_W_Z]  # z's layout is that of the whole state
     for i in range(n):
-        w[out + i] = xb[xo + n + i]
-        w[z + m + i] = w[acc + i]
+        w[_u(out + i)] = xb[_u(xo + n + i)]
+        w[_u(z + m + i)] = w[_u(acc + i)]
     for i in range(me):
-        w[z + i] = xb[xo + i]
+        w[_u(z + i)] = xb[_u(xo + i)]
     for i in range(nue):
-        w[z + m + n + i] = _input(inputs, row, i)
+        w[_u(z + m + n + i)] = _input(inputs, row, i)
     ptr, cols, rate = meta[_I_PTR], meta[_I_COLS], meta[_O_RATE]
     for i in range(nae):
         s = 0.0
-        for k in range(index[ptr + i], index[ptr + i + 1]):
-            s += ops[rate + k] * w[z + index[cols + k]]
-        w[out + 2 * n + i] = s
+        for k in range(index[_u(ptr + i)], index[_u(ptr + i + 1)]):
+            s += ops[_u(rate + k)] * w[_u(z + index[_u(cols + k)])]
+        w[_u(out + 2 * n + i)] = s
 
 
 @njit(cache=True)
@@ -223,16 +231,16 @@ def _rk4(x, inputs, dt, substeps, ops, meta, index, work):
         m = x.shape[0] if tail else meta[_MF]
         _rhs(x, 0, inputs, row, tail, ops, meta, index, w, k1)
         for i in range(m):
-            w[tmp + i] = x[i] + 0.5 * h * w[k1 + i]
+            w[_u(tmp + i)] = x[i] + 0.5 * h * w[_u(k1 + i)]
         _rhs(w, tmp, inputs, row + 1, tail, ops, meta, index, w, k2)
         for i in range(m):
-            w[tmp + i] = x[i] + 0.5 * h * w[k2 + i]
+            w[_u(tmp + i)] = x[i] + 0.5 * h * w[_u(k2 + i)]
         _rhs(w, tmp, inputs, row + 1, tail, ops, meta, index, w, k3)
         for i in range(m):
-            w[tmp + i] = x[i] + h * w[k3 + i]
+            w[_u(tmp + i)] = x[i] + h * w[_u(k3 + i)]
         _rhs(w, tmp, inputs, row + 2, tail, ops, meta, index, w, k4)
         for i in range(m):
-            x[i] += h / 6.0 * (w[k1 + i] + 2.0 * w[k2 + i] + 2.0 * w[k3 + i] + w[k4 + i])
+            x[i] += h / 6.0 * (w[_u(k1 + i)] + 2.0 * w[_u(k2 + i)] + 2.0 * w[_u(k3 + i)] + w[_u(k4 + i)])
     return True
 
 
