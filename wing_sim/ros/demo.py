@@ -9,10 +9,12 @@ What runs (a small ROS graph of three processes plus this driver):
   (out/demo/wing_sim.rrd) when rerun_stream is available;
 - `wing_sim_recorder --use-sim-time` writing the rosbag2 bag out/demo/bag (MCAP): its message times
   are simulated time (the latest /clock at reception), as the message headers are;
-- this driver node (use_sim_time true): once the recorder is subscribed it resumes the node, then
-  follows the simulated time (stamps of ~/tip_state) and publishes the airspeed schedule on
-  ~/airspeed and calls ~/kick at the kick times.
-Every clock of the demo is thus the simulated one (docs/ros_interface.md, "Simulated time").
+- this driver node: once the recorder is subscribed it resumes the node, then follows the
+  simulated time (stamps of ~/tip_state, its only per-tick subscription) and publishes the airspeed
+  schedule on ~/airspeed and calls ~/kick at the kick times. It reads no clock of its own, so it
+  does not subscribe to /clock (use_sim_time stays false): every reader of a per-tick topic makes
+  each of the node's writes dearer (docs/recording.md, "What limits the free run").
+Every time of the demo is thus the simulated one (docs/ros_interface.md, "Simulated time").
 
 Schedule (simulated time): 25 m/s until 5 s, linear ramp to 36 m/s at 40 s, hold to the end
 (60 s by default); a 0.2 m/s tip-velocity kick every 2 s until the hold starts, so that each kick
@@ -210,14 +212,12 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     fq = lambda e: topics.fully_qualified(e)
 
     rclpy.init()
-    from rclpy.parameter import Parameter
-
-    driver = rclpy.create_node("wing_sim_demo", parameter_overrides=[Parameter("use_sim_time", value=True)])
+    driver = rclpy.create_node("wing_sim_demo")
     airspeed_pub = driver.create_publisher(Float64, fq(topics.AIRSPEED), qos.profile(topics.AIRSPEED))
     kick = driver.create_client(Trigger, fq(topics.KICK))
     pause = driver.create_client(SetBool, fq(topics.PAUSE))
     lock = threading.Lock()
-    samples: list[tuple[float, float, float, float]] = []   # t, airspeed, twist, deflection
+    samples: list[tuple[float, float, float, float]] = []   # t, airspeed commanded, twist, deflection
     latest = {"t": -1.0, "airspeed": float("nan"), "twist": 0.0, "deflection": 0.0}
 
     # raw subscriptions decoded by rosbags' compiled CDR reader: a third of rclpy's cost per message
@@ -231,15 +231,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
             latest.update(t=s.time_s, twist=s.tip_twist_rad, deflection=s.tip_deflection_m)
             samples.append((s.time_s, latest["airspeed"], s.tip_twist_rad, s.tip_deflection_m))
 
-    def on_inputs(data):
-        a = cv.applied_inputs_from_msg(decode(data, topics.APPLIED_INPUTS.type))
-        with lock:
-            latest["airspeed"] = a.airspeed_mps
-
     per_tick = [driver.create_subscription(JointState, fq(topics.TIP_STATE), on_tip, qos.profile("recording"), raw=True)]
     tail = _TailWatch(driver, fq)
-    per_tick.append(driver.create_subscription(JointState, fq(topics.APPLIED_INPUTS), on_inputs, qos.profile("recording"),
-                                               raw=True))
     executor = SingleThreadedExecutor()
     executor.add_node(driver)
     procs: dict[str, subprocess.Popen] = {}
@@ -283,6 +276,8 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
             if command != last_cmd:
                 airspeed_pub.publish(cv.airspeed_msg(command))
                 last_cmd = command
+                with lock:
+                    latest["airspeed"] = command   # what the node applies, slewing at most 2 ms behind
             if next_kick < len(kicks) and t >= kicks[next_kick]:
                 kick.call_async(Trigger.Request())
                 next_kick += 1
