@@ -12,7 +12,9 @@ tick is due (so services and parameter changes run between ticks, never during o
 due ticks. The command subscriptions are not waited on by the executor (a 10 kHz command flood
 would otherwise cost one executor round per message): the loop takes their messages itself at every
 wake-up and before every tick, catch-up ticks included, so a command waits at most one tick and
-the deep command queue never overflows while the node catches up; what is lost anyway (in DDS, or
+the deep command queue never overflows while the node catches up (free running, where nothing ties
+a tick to the wall clock anyway, every FREE_RUN_TAKE_TICKS-th tick while none arrive: an empty take
+costs ~18 us a tick); what is lost anyway (in DDS, or
 a queue overflow) shows as a gap in the publishers' sequence numbers and is counted. Commands apply
 at the next tick; bad inputs are refused (or flaps saturated), counted and logged with a throttle;
 a non-finite or invalid model state holds the node in an ERROR diagnostic state until ~/reset, and
@@ -85,6 +87,7 @@ __all__ = ["WingSimNode", "run_node", "main"]
 TAKE_BUDGET_PERIODS = 0.25  # commands are taken for at most this fraction of a tick period: a flood cannot starve the ticks
 POLL_WHILE_IDLE_S = 0.01    # paused or in ERROR: commands are still taken (and counted) this often
 DUPLICATE_WATCH_S = 10.0    # an older node of the same name seen this long after start: refuse
+FREE_RUN_TAKE_TICKS = 10    # free running (not lockstep): commands taken every this many ticks while none arrive
 
 
 class WingSimNode(Node):
@@ -638,14 +641,15 @@ class WingSimNode(Node):
                     if wake == float("inf") and self._ticks_allowed(1, now) == 0:
                         wake = now + 0.001       # held by a recorder (backpressure): wait for its progress
                     executor.spin_once(timeout_sec=max(0.0, wake - now) if wake != float("inf") else 0.0)
-                self.take_commands()
+                taken = self.take_commands()
                 now = time.monotonic()
                 if not self._paused and self._error is None:
                     n = self._ticks_allowed(self._lockstep_due(now) if self._values["lockstep"]
                                             else self._pacer.due(now, self._ticks), now)
+                    every = FREE_RUN_TAKE_TICKS if self._pacer.free_running and not self._values["lockstep"] else 1
                     for k in range(n):
-                        if k:
-                            self.take_commands()      # catching up: commands are still served every tick
+                        if k and (taken or k % every == 0):
+                            taken = self.take_commands()   # catching up: commands are still served
                         if not self.context.ok() or not self.tick():
                             break
                         done = time.monotonic()
