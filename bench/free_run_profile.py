@@ -1,7 +1,8 @@
 """Where the free-running demo's time goes: one `make run` demo (wing_sim.ros.demo, 60 s simulated)
 from TREE, with the CPU seconds of each process (driver, node, recorder) and of each of their
 threads per simulated second, between the demo's t = 10 s and t = 50 s progress lines (so start-up
-and the summary's analyses are left out), read from /proc; with --pyspy also py-spy
+and the summary's analyses are left out), read from /proc (with each thread's time runnable but
+waiting for a CPU, /proc/.../schedstat); with --pyspy also py-spy
 (`record --idle --threads --nonblocking -s`, raw stacks) of all three over that window. py-spy
 slows the run: take CPU figures from a run without it, proportions from a run with it.
 
@@ -95,7 +96,11 @@ def sample(d):
                 comm, tu, ts = _cpu_s(str(task / "stat"))
             except OSError:
                 continue
-            threads[int(task.name)] = (comm, tu + ts)
+            try:   # ns on the CPU, ns runnable but waiting for one (run queue), time slices
+                run_ns, wait_ns, _ = map(int, (task / "schedstat").read_text().split())
+            except (OSError, ValueError):
+                run_ns = wait_ns = 0
+            threads[int(task.name)] = (comm, tu + ts, wait_ns * 1e-9)
         s[name] = {"cpu": user + system, "user": user, "sys": system, "threads": threads}
     return s
 
@@ -122,16 +127,18 @@ res = {"tree": str(tree), "sim_s": sim, "wall_s": wall, "rtf_window": sim / wall
        "env": a.env, "pyspy": a.pyspy, "steal_cpus": round((s1["steal"] - s0["steal"]) / wall, 3), "procs": {}}
 for name in d:
     cpu = s1[name]["cpu"] - s0[name]["cpu"]
-    th = {}
-    for tid, (comm, t1) in s1[name]["threads"].items():
-        t0 = s0[name]["threads"].get(tid, (comm, 0.0))[1]
+    th, waits = {}, {}
+    for tid, (comm, t1, w1) in s1[name]["threads"].items():
+        _, t0, w0 = s0[name]["threads"].get(tid, (comm, 0.0, 0.0))
         key = f"{comm}:{tid}"
         if t1 - t0 > 0.05:
             th[key] = round((t1 - t0) / sim, 4)
+            waits[key] = round((w1 - w0) / sim, 4)
     res["procs"][name] = {"pid": d[name], "cpu_s_per_sim_s": round(cpu / sim, 4),
                           "user_per_sim_s": round((s1[name]["user"] - s0[name]["user"]) / sim, 4),
                           "sys_per_sim_s": round((s1[name]["sys"] - s0[name]["sys"]) / sim, 4),
-                          "us_per_tick": round(cpu / sim * 1000, 1), "threads_cpu_s_per_sim_s": th}
+                          "us_per_tick": round(cpu / sim * 1000, 1), "threads_cpu_s_per_sim_s": th,
+                          "threads_run_queue_wait_s_per_sim_s": waits}
 try:
     res["summary"] = json.loads((out / "demo" / "summary.json").read_text())
 except Exception as exc:
