@@ -242,13 +242,53 @@ def test_buffers_drain_after_time_goes_back_and_live_frames_go_out_every_wing_fl
             stream.log_state(1e-3 * i, 1e-3 * i, 0.0, [0.0, 0.0, 0.0])
             if i == 1000:
                 assert len(stream._frames.times) <= 4  # ~3 frames per 0.1 s batch at 30 Hz
-        before = len(stream._series[rs.TIP_DEFLECTION].times)
+        before = len(stream._series[rs.TIP_DEFLECTION])
         assert before > 2000                           # the scalars are still buffered at 3 s
         for i in range(200):                           # reset: time from 0 again
             stream.log_state(1e-3 * i, 0.0, 0.0, [0.0, 0.0, 0.0])
-        assert len(stream._series[rs.TIP_DEFLECTION].times) < 200   # the 3 s before the reset went out
+        assert len(stream._series[rs.TIP_DEFLECTION]) < 200   # the 3 s before the reset went out
     times, _ = _scalars(path, rs.TIP_DEFLECTION)
     assert times.size == 3200
+
+
+def _walked_by_collector(roots) -> int:
+    """References a garbage collection follows from the buffers `roots` (their referents, and those
+    of the gc-tracked data containers among them, each counted once; classes are not followed)."""
+    import gc
+
+    seen, todo, walked = set(), list(roots), 0
+    while todo:
+        obj = todo.pop()
+        if id(obj) in seen or not gc.is_tracked(obj) or isinstance(obj, type):
+            continue
+        seen.add(id(obj))
+        referents = gc.get_referents(obj)
+        walked += len(referents)
+        todo.extend(referents)
+    return walked
+
+
+def test_buffered_ticks_give_the_collector_nothing_to_walk_and_read_back_equal(tmp_path):
+    """Between sends a saved stream holds seconds of ticks (5 s, 14 series, in the node); they are
+    kept in numpy arrays, so a garbage collection follows a few references per series however many
+    ticks wait (lists of floats and small arrays made it follow one per tick and value: idle
+    collections of up to 9 ms in the 1 kHz node). Multi-column series read back row for row."""
+    g = rs.WingGeometry.cantilever(16.0, 0.5, 0.0, 2, 1, n_stations=11)
+    path = tmp_path / "buffers.rrd"
+    eta = lambda i: np.array([1e-3 * i, -2e-4 * i, 5e-4 * i])
+    with rs.WingStream(f"save:{path}", g, scalar_flush_s=5.0) as stream:
+        for i in range(3000):
+            stream.log_state(1e-3 * i, 1e-3 * i, 0.0, eta(i), airspeed_mps=30.0, flap_rad=[0.01 * i])
+        buffered = [stream._series[e] for e in (rs.TIP_DEFLECTION, rs.MODES_BENDING, rs.MODES_TORSION, rs.FLAPS)]
+        assert min(len(s) for s in buffered) > 2900      # the first flush is at t = 0; the next at 5 s
+        assert _walked_by_collector(list(stream._series.values())) < 100
+    times, bending = _scalars(path, rs.MODES_BENDING)
+    _, torsion = _scalars(path, rs.MODES_TORSION)
+    _, flaps = _scalars(path, rs.FLAPS)
+    ticks = np.arange(3000)
+    assert np.array_equal(np.round(times * 1e3).astype(int), ticks)
+    assert np.array_equal(bending, np.stack([eta(i)[:2] for i in ticks]))
+    assert np.array_equal(torsion[:, 0], eta(ticks)[2]) and np.array_equal(flaps[:, 0], 0.01 * ticks)
 
 
 def test_finish_rrd_failure_leaves_the_file_as_it_was(tmp_path):

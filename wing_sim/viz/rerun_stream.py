@@ -96,6 +96,9 @@ LIVE_WING_FLUSH_S = 0.1       # 3D wing frames to a viewer: a batch every 0.1 s 
 # closed, in a child process. Files still get few, large chunks (scalars and logged rows every
 # SAVE_FLUSH_S of simulated time): fewer chunks make that pass, and the viewer, faster.
 SAVE_FLUSH_S = 5.0
+# 3D wing frames of a saved recording go out every simulated second (30 frames): handing a batch of
+# frames to rerun costs ~1 ms plus ~10 us per frame, so 150-frame batches held one tick for 2-3 ms.
+SAVE_WING_FLUSH_S = 1.0
 # A batch of 5000 scalars or 150 wing frames takes 0.3-5 ms to hand to rerun; sent on consecutive
 # ticks they would add up to a stall of tens of ms at 1 kHz. One send per 10 ms of simulated time
 # lets the node's schedule recover between them (a dozen batches drain in 0.12 s).
@@ -105,24 +108,50 @@ SEND_SPACING_S = 0.01
 # ----------------------------------------------------------------------------- buffered scalar series
 
 class _Series:
-    """Scalars of one entity buffered for send_columns: times (s) and values (float or (width,))."""
+    """Scalars of one entity buffered for send_columns: times (s) and values (float or (width,)) in
+    numpy arrays that double when full. Why arrays, not lists: a list of a batch's 5000 floats or
+    small arrays is walked item by item by every garbage collection (0.2-9 ms idle collections in
+    the 1 kHz node) and converted item by item by send (1-4 ms per send, inside a tick); from arrays
+    a send takes 0.25-0.45 ms (bench/results/rerun_send_cost.md). After a send the arrays are new
+    ones: rerun may still read the sent ones (arrow takes numpy memory without a copy)."""
 
-    __slots__ = ("entity", "times", "values")
+    __slots__ = ("entity", "n", "_times", "_values")
 
     def __init__(self, entity: str):
         self.entity = entity
-        self.times: list[float] = []
-        self.values: list = []
+        self.n = 0
+        self._times: np.ndarray | None = None
+        self._values: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return self.n
+
+    def add(self, t: float, value) -> None:
+        n = self.n
+        if self._times is None or n == self._times.size:
+            self._grow(value)
+        self._times[n] = t
+        self._values[n] = value
+        self.n = n + 1
+
+    def _grow(self, value) -> None:
+        """Room for twice as many rows (at least 1024), the rows so far copied."""
+        n, old_t, old_v = self.n, self._times, self._values
+        capacity = max(1024, 2 * n)
+        self._times = np.empty(capacity)
+        self._values = np.empty((capacity, *np.shape(value)))
+        if n:
+            self._times[:n], self._values[:n] = old_t[:n], old_v[:n]
 
     def send(self, rec, timeline: str = SIM_TIME) -> None:
-        if not self.times:
+        if not self.n:
             return
         import rerun as rr
 
-        times, values = self.times, self.values
-        self.times, self.values = [], []
-        rec.send_columns(self.entity, indexes=[rr.TimeColumn(timeline, duration=np.asarray(times))],
-                         columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
+        n, times, values = self.n, self._times, self._values
+        self.n, self._times, self._values = 0, None, None
+        rec.send_columns(self.entity, indexes=[rr.TimeColumn(timeline, duration=times[:n])],
+                         columns=rr.Scalars.columns(scalars=values[:n]))
 
 
 SURFACE_ALBEDO = (90, 150, 230, 255)
@@ -144,6 +173,9 @@ class _Frames:
         self.axes: list[np.ndarray] = []
         self.radii: list[float] = []
 
+    def __len__(self) -> int:
+        return len(self.times)
+
     def add(self, t: float, vertices, triangles, axis, radius: float) -> None:
         self.times.append(t)
         self.vertices.append(vertices)
@@ -163,7 +195,9 @@ class _Frames:
         surface = [*vertices.partition([len(v) for v in self.vertices]),
                    *triangles.partition([len(f) for f in self.triangles]),
                    *rr.Mesh3D.columns(albedo_factor=np.tile(SURFACE_ALBEDO, (n, 1)).astype(np.uint8))]
-        axis = [*rr.LineStrips3D.columns(strips=self.axes).partition(np.ones(n, dtype=int)),
+        # strips as one (n, N, 3) array: the same arrow column as a list of n (N, 3) arrays, which
+        # rerun converts strip by strip (150 frames: 4.3 ms against 0.25 ms)
+        axis = [*rr.LineStrips3D.columns(strips=np.stack(self.axes)).partition(np.ones(n, dtype=int)),
                 *rr.LineStrips3D.columns(radii=np.asarray(self.radii, dtype=np.float32),
                                          colors=np.tile(AXIS_COLOR, (n, 1)).astype(np.uint8))]
         self.__init__()
@@ -296,17 +330,17 @@ class WingStream:
             eta = np.asarray(eta, dtype=float)
             p = self.n_bending
             if p is None:
-                self._add(MODES_ETA, t, eta.copy(), names=("eta", eta.size))
+                self._add(MODES_ETA, t, eta, names=("eta", eta.size))
             else:
-                self._add(MODES_BENDING, t, eta[:p].copy(), names=("bending", p))
+                self._add(MODES_BENDING, t, eta[:p], names=("bending", p))
                 if eta.size > p:
-                    self._add(MODES_TORSION, t, eta[p:].copy(), names=("torsion", eta.size - p))
+                    self._add(MODES_TORSION, t, eta[p:], names=("torsion", eta.size - p))
         if airspeed_mps is not None:
             self._add(AIRSPEED, t, airspeed_mps)
         if flap_rad is not None:
             flaps = np.asarray(flap_rad, dtype=float).ravel()
             if flaps.size:
-                self._add(FLAPS, t, flaps.copy(), names=("flap", flaps.size))
+                self._add(FLAPS, t, flaps, names=("flap", flaps.size))
         if root_shear_n is not None:
             self._add(ROOT_SHEAR, t, root_shear_n)
         if root_bending_moment_nm is not None:
@@ -320,7 +354,7 @@ class WingStream:
         if kussner_mps is not None:
             z = np.asarray(kussner_mps, dtype=float).ravel()
             if z.size:
-                self._add(GUST_KUSSNER, t, z.copy(), names=("kussner", z.size))
+                self._add(GUST_KUSSNER, t, z, names=("kussner", z.size))
         self._tick(t)
 
     def log_sim_state(self, state, gust_mps: float | None = None, turbulence_mps: float | None = None,
@@ -465,8 +499,7 @@ class WingStream:
                 prefix, count = names
                 self._rec.log(entity, rr.SeriesLines(names=[f"{prefix}_{k}" for k in range(1, count + 1)]),
                               static=True)
-        series.times.append(t)
-        series.values.append(value)
+        series.add(t, value)
 
     def _due(self, t: float, attr: str, period: float) -> bool:
         """True when a decimated sample is due: samples on a grid of `period` (so the mean rate is
@@ -486,7 +519,7 @@ class WingStream:
         back, self._last_tick_t = t < self._last_tick_t, t          # time went back: a reset
         if t - self._last_flush_t >= self.scalar_flush_s or back:
             self._last_flush_t = t
-            self._pending.extend(s for s in (*self._series.values(), self._frames) if s.times and s not in self._pending)
+            self._pending.extend(s for s in (*self._series.values(), self._frames) if len(s) and s not in self._pending)
         frames = self._frames
         if frames.times and (t - frames.times[0] >= self.wing_flush_s or back) and frames not in self._pending:
             self._pending.append(frames)
@@ -531,6 +564,7 @@ def open_sink(spec, *, wing=None, n_bending: int | None = None, n_torsion: int |
         options.setdefault("wing_flush_s", LIVE_WING_FLUSH_S)
     elif sink.kind == "save":
         options.setdefault("scalar_flush_s", SAVE_FLUSH_S)
+        options.setdefault("wing_flush_s", SAVE_WING_FLUSH_S)
     geometry = None
     if wing is not None and n_bending is not None and n_torsion is not None:
         geometry = WingGeometry.from_model(wing, n_bending, n_torsion)
