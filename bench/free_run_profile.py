@@ -96,10 +96,10 @@ def sample(d):
                 comm, tu, ts = _cpu_s(str(task / "stat"))
             except OSError:
                 continue
-            try:   # ns on the CPU, ns runnable but waiting for one (run queue), time slices
-                run_ns, wait_ns, _ = map(int, (task / "schedstat").read_text().split())
-            except (OSError, ValueError):
-                run_ns = wait_ns = 0
+            try:   # schedstat: ns on a CPU, ns runnable but waiting for one (run queue), time slices
+                wait_ns = int((task / "schedstat").read_text().split()[1])
+            except (OSError, ValueError, IndexError):
+                wait_ns = 0
             threads[int(task.name)] = (comm, tu + ts, wait_ns * 1e-9)
         s[name] = {"cpu": user + system, "user": user, "sys": system, "threads": threads}
     return s
