@@ -54,8 +54,12 @@ AIRSPEED_STEP_MPS = 0.01
 the node slews between them at airspeed_slew_rate). At 0.001 m/s it sent one every ~3 ticks: each
 send and its intake by the node and the recorder cost more CPU than any other message of the run."""
 PASS_S = 0.005
-"""Wall seconds per pass of the driver's loop: each pass takes every tip_state and applied_inputs
-message that arrived since (one executor wake-up per pass, not per message)."""
+"""Wall seconds per pass of the driver's loop: each pass takes every tip_state message that arrived
+since (no executor wake-up per message)."""
+EXECUTOR_S = 0.02
+"""Wall seconds between the driver loop's executor rounds (kick answers, /diagnostics, the
+recorder's progress); the passes between take tip_state without one (a round builds the wait set of
+every entity of the node)."""
 
 
 class AirspeedSchedule:
@@ -261,10 +265,12 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         executor.spin_until_future_complete(future, 10.0)
         print(f"demo: running {duration_s:.0f} s of simulated time: 25 m/s, ramp to 36 m/s over 5..40 s, hold; kicks every 2 s")
         wall0 = time.monotonic()
-        next_kick, last_cmd, last_print = 0, None, -10.0
+        next_kick, last_cmd, last_print, next_round = 0, None, -10.0, 0.0
         while True:
             started = time.monotonic()
-            executor.spin_once(timeout_sec=0.01)
+            if started >= next_round:
+                executor.spin_once(timeout_sec=0.0)
+                next_round = started + EXECUTOR_S
             take_waiting(per_tick)
             with lock:
                 t = latest["t"]

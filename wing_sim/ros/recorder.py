@@ -10,8 +10,10 @@ Data path and its bounds:
 - executor thread: intake passes -> bounded queue (`queue_size` messages; when full a message is
   dropped and counted, never buffered without bound). Whenever the executor hands a message over,
   the pass takes every message every subscription already holds (`take_message` until empty) and
-  queues them as one batch; while messages flow the passes are BATCH_S apart. The executor's
-  per-wake-up cost, not the file, limited the intake before (docs/recording.md);
+  queues them as one batch; while messages flow the passes are BATCH_S apart and take the messages
+  themselves, with an executor round (services, the parameter probe's answer) only every
+  EXECUTOR_WHILE_FLOWING_S. The executor's per-wake-up cost, not the file, limited the intake
+  before (docs/recording.md);
 - losses upstream of the queue (in DDS) are counted per topic from the publication sequence numbers
   of the message info (wing_sim.bags.losses.SequenceLosses) and written to custom_data
   (`wing_sim.lost_messages.<topic>`, total `wing_sim.lost_messages`) and the exit line;
@@ -369,9 +371,12 @@ def record(output, specs: Sequence[TopicSpec], *, queue_size: int = DEFAULT_QUEU
             f"({', '.join(s.name for s in specs)})")
         end = None if duration_s is None else time.monotonic() + duration_s
         collector.enter()     # no collector pause in the intake (wing_sim.realtime.collector)
+        taken, next_round = 0, 0.0
         while not stop.is_set() and writer.failed is None and (end is None or time.monotonic() < end):
             started = time.monotonic()
-            executor.spin_once(timeout_sec=0.02)
+            if not taken or started >= next_round:    # idle: wait in the executor for the next message
+                executor.spin_once(timeout_sec=0.0 if taken else 0.02)
+                next_round = started + EXECUTOR_WHILE_FLOWING_S
             taken = intake.drain()
             if counts.received:   # the wing node is up: ask once for its set-up
                 probe.poll()
@@ -492,6 +497,12 @@ class _Counts:
 
 
 _MAX_TAKE_PER_PASS = 1000     # messages taken from one subscription per intake pass
+EXECUTOR_WHILE_FLOWING_S = 0.02
+"""Wall seconds between executor rounds while messages flow (the passes between take the messages
+without one: a round builds the wait set of every subscription, service and client; with one every
+pass, py-spy found 43 % of the recorder's main-thread samples in the executor in make run, idle
+waits included, against 7 % in the passes); while nothing flows every pass is a round that waits
+for the next message."""
 BATCH_S = 0.005
 """Wall seconds between intake passes while messages flow: each pass takes what every subscription
 holds by then (at 1 kHz about 5 ticks of messages), so the executor's per-wake-up cost (building
