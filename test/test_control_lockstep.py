@@ -1,9 +1,11 @@
 """Closed loop across two processes over DDS: wing_sim_node in lockstep with wing_sim_controller
 equals the offline closed loop (`control.closed_loop.run_closed_loop`, what `simulate --controller`
 runs) to 1e-9 over 10 s at 36 m/s, where the open loop grows into the 7.9 deg LCO; the controller
-process makes no automatic garbage collection in its loop (its /diagnostics status)."""
+process makes no automatic garbage collection in its loop (its /diagnostics status) and, with
+realtime_priority 5, keeps time under SCHED_FIFO 5 with its DDS threads at 4."""
 from __future__ import annotations
 
+import os
 import signal
 from pathlib import Path
 
@@ -22,6 +24,27 @@ from wing_sim_msgs_py import qos, topics
 REPO = Path(__file__).resolve().parent.parent
 CONTROLLER = REPO / "config" / "controllers" / "flutter_lqg_36.npz"
 DURATION_S = 10.0
+PRIORITY = 5
+
+
+def _fifo_allowed() -> bool:
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+    except OSError:
+        return False
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return True
+
+
+def _thread_scheduling(pid: int) -> dict[int, tuple[str, int, int]]:
+    """Thread id -> (name, policy, real-time priority) of a process (/proc/PID/task/TID/stat fields
+    2, 41 and 40)."""
+    out = {}
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        stat = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
+        name, fields = stat[stat.index("(") + 1:stat.rindex(")")], stat[stat.rindex(")") + 2:].split()
+        out[int(tid)] = (name, int(fields[41 - 3]), int(fields[40 - 3]))
+    return out
 
 
 def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, node_cmd):  # noqa: F811
@@ -29,7 +52,8 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
                                     "-p", "initial_airspeed:=36.0", "-p", "airspeed_slew_rate:=0.0",
                                     "-p", "lockstep_timeout_s:=5.0"])
     ctrl = spawn_python(["-m", "wing_sim.ros.controller", "--ros-args", "-p", f"controller_file:={CONTROLLER}",
-                         "-p", f"wing_node:={NODE_UNDER_TEST}", "-r", f"__node:=ctrl_{NODE_UNDER_TEST}"])
+                         "-p", f"wing_node:={NODE_UNDER_TEST}", "-r", f"__node:=ctrl_{NODE_UNDER_TEST}",
+                         "-p", f"realtime_priority:={PRIORITY}"])
     probe = Probe(context)
     fq = lambda e: topics.fully_qualified(e, NODE_UNDER_TEST)
     controller_status = []
@@ -48,6 +72,7 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
         assert probe.wait_for(lambda: probe.count("tip") >= ticks, 500.0), (probe.count("tip"), node.read_output())
         assert probe.wait_for(lambda: probe.count("diag") > 0, 10.0)
         assert probe.wait_for(lambda: len(controller_status) >= 2, 30.0), ctrl.read_output()
+        scheduling = _thread_scheduling(ctrl.pid)
         diag = cv.diagnostics_from_msg(probe.received["diag"][-1])[0]
     finally:
         probe.close()
@@ -69,3 +94,9 @@ def test_lockstep_over_dds_equals_offline_closed_loop(context, spawn_python, nod
     assert all(r.number("gc_collections_gen0") == 0 and r.number("gc_collections_gen1") == 0
                for r in controller_status), controller_status[-1].values
     assert sum(r.number("gc_collections_gen2") for r in controller_status) >= 1
+    if not _fifo_allowed():      # no CAP_SYS_NICE here: the controller said so and kept normal scheduling
+        assert f"realtime_priority {PRIORITY} not applied" in "".join(ctrl.read_output())
+        return
+    assert scheduling[ctrl.pid][1:] == (os.SCHED_FIFO, PRIORITY)                 # the loop's thread
+    dds = {v for v in scheduling.values() if v[0].startswith("dds.")}
+    assert dds and {v[1:] for v in dds} == {(os.SCHED_FIFO, PRIORITY - 1)}, scheduling

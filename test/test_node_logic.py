@@ -1,12 +1,14 @@
 """wing_sim.ros.node plain logic (no ROS graph): the absolute pacing schedule, input checks, slew
 limit, parameter validation."""
 import math
+import os
+import threading
 
 import numpy as np
 import pytest
 
 from wing_sim.realtime.inputs import check_airspeed, check_flaps, slew
-from wing_sim.realtime.pacing import ExecutorPoll, Pacer
+from wing_sim.realtime.pacing import ExecutorPoll, Pacer, enter_realtime
 from wing_sim.realtime.parameters import PARAMETER_DEFAULTS, validate_parameters
 
 
@@ -150,3 +152,31 @@ def test_executor_poll_serves_at_most_once_per_period():
     assert poll.due(served[-1] + 0.0044) is False and poll.due(served[-1] + 0.0046) is True
     with pytest.raises(ValueError, match="period_s"):
         ExecutorPoll(0.0)
+
+
+def _in_thread(fn):
+    """fn() run in a fresh thread (whose scheduling dies with it): its result and the thread's policy."""
+    out = {}
+
+    def body():
+        out["result"] = fn()
+        out["policy"] = os.sched_getscheduler(0)
+        out["priority"] = os.sched_getparam(0).sched_priority
+    thread = threading.Thread(target=body)
+    thread.start()
+    thread.join()
+    return out
+
+
+def test_enter_realtime_gives_the_dds_priority_or_warns_in_one_line_naming_the_parameter():
+    warnings = []
+    assert _in_thread(lambda: enter_realtime(0, warnings.append))["policy"] == os.SCHED_OTHER and warnings == []
+    bad = _in_thread(lambda: enter_realtime(100, warnings.append))          # SCHED_FIFO is 1..99
+    assert bad["result"] == 0 and bad["policy"] == os.SCHED_OTHER
+    assert len(warnings) == 1 and warnings[0].startswith("realtime_priority 100 not applied: ") and "\n" not in warnings[0]
+    ok = _in_thread(lambda: enter_realtime(1, warnings.append))
+    if len(warnings) == 2:                                                   # not permitted here (no CAP_SYS_NICE)
+        assert ok["result"] == 0 and warnings[1].startswith("realtime_priority 1 not applied: ")
+    else:
+        assert (ok["result"], ok["policy"], ok["priority"]) == (1, os.SCHED_FIFO, 1)   # DDS threads: max(1, 1 - 1)
+        assert _in_thread(lambda: enter_realtime(50, warnings.append))["result"] == 49 and len(warnings) == 1

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["ExecutorPoll", "Pacer", "RingStats", "set_realtime_priority", "set_thread_priority", "thread_count"]
+__all__ = ["ExecutorPoll", "Pacer", "RingStats", "enter_realtime", "set_realtime_priority", "set_thread_priority", "thread_count"]
 
 
 class Pacer:
@@ -137,6 +138,19 @@ def set_realtime_priority(priority: int) -> str | None:
     except (AttributeError, OSError) as exc:
         return str(exc)
     return None
+
+
+def enter_realtime(priority: int, warn: Callable[[str], None]) -> int:
+    """The calling (stepping) thread under SCHED_FIFO at `priority` (0: left as it is); a failure is
+    reported through `warn` in one line naming the parameter. Returns the priority for the process's
+    DDS threads (one lower, at least 1; see `set_thread_priority`), or 0 when not real time."""
+    if priority <= 0:
+        return 0
+    failure = set_realtime_priority(priority)
+    if failure:
+        warn(f"realtime_priority {priority} not applied: {failure}")
+        return 0
+    return max(1, priority - 1)
 
 
 DDS_THREAD_PREFIX = "dds."

@@ -38,7 +38,7 @@ from std_srvs.srv import SetBool
 
 from wing_sim.control.controller import load_controller
 from wing_sim.realtime.collector import GcPauses, RealtimeCollector
-from wing_sim.realtime.pacing import RingStats, set_realtime_priority, set_thread_priority
+from wing_sim.realtime.pacing import RingStats, enter_realtime, set_thread_priority
 from wing_sim_msgs_py import conversions as cv
 from wing_sim_msgs_py import qos, topics
 
@@ -157,13 +157,9 @@ def spin(node: ControllerNode, executor) -> None:
     tick's sensors come about one controller period after an answer, so a collection (0.01-0.5 ms)
     is made only right after one; in lockstep as fast as possible the next tick waits for it, once
     a second at most (and once every 10 s at the latest when no tick comes at all)."""
-    priority = node.realtime_priority
-    if priority > 0:
-        failure = set_realtime_priority(priority)
-        if failure:
-            node.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
-        else:
-            set_thread_priority(max(1, priority - 1))
+    dds_priority = enter_realtime(node.realtime_priority, node.get_logger().warning)
+    if dds_priority:
+        set_thread_priority(dds_priority)
     collector = RealtimeCollector()
     collector.enter()
     node.gc_pauses.install()

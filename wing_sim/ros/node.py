@@ -53,7 +53,7 @@ from wing_sim.realtime.pacing import (
     ExecutorPoll,
     Pacer,
     RingStats,
-    set_realtime_priority,
+    enter_realtime,
     set_thread_priority,
     thread_count,
 )
@@ -606,14 +606,9 @@ class WingSimNode(Node):
         executor = SingleThreadedExecutor(context=self.context)
         executor.add_node(self)
         poll = ExecutorPoll()
-        priority = self._values["realtime_priority"]
-        if priority > 0 and not getattr(self, "_priority_set", False):
-            failure = set_realtime_priority(priority)
+        if not getattr(self, "_priority_set", False):
             self._priority_set = True
-            if failure:
-                self.get_logger().warning(f"realtime_priority {priority} not applied: {failure}")
-            else:
-                self._dds_priority = max(1, priority - 1)
+            self._dds_priority = enter_realtime(self._values["realtime_priority"], self.get_logger().warning)
         self._raise_dds_threads()
         self._sim.warm_up()              # numba's code loaded now, not at the first tick
         self._sensors.warm_up(self._airspeed)
