@@ -382,7 +382,9 @@ def test_pause_freezes_time_and_resume_does_not_burst(context):
         end = start + 0.2
         node.run(until=lambda n: time.monotonic() >= end)
         ran = node.ticks - resumed
-        assert 20 <= ran <= 215, ran            # ~200 ticks in 0.2 s (fewer on a loaded machine), never 200 + 300
+        # ~200 ticks in 0.2 s (fewer on a loaded machine), plus those due between the resume (the
+        # schedule's anchor) and `start` (216 once in a whole-suite run); never 200 + the 300 of the pause
+        assert 20 <= ran <= 300, ran
     finally:
         probe.close()
         node.destroy_node()
