@@ -40,7 +40,7 @@ __all__ = ["FastRHS"]
 _FASTMATH = {"reassoc", "contract", "nsz", "arcp"}
 
 
-# meta: the sizes and the layout of the flat buffers (FastRHS._layout), read by index in compiled code
+# meta: the sizes and the layout of the flat buffers (`_layout`), read by index in compiled code
 (_P, _Q, _NA, _NU, _NPP, _NPQ, _INERTIA, _STIFFNESS, _NNZ, _MF, _NUF, _NAF,  # sizes; free part (_decoupled_tail)
  _O_FU, _O_MASS_LIN, _O_RATE, _O_MINV, _O_NLQ, _O_XMIXED, _O_TCROSS,  # operands in ops (F at 0)
  _I_PAIRS_Q, _I_PTR, _I_COLS,  # index: pairs_p at 0
@@ -87,7 +87,7 @@ def _input(inputs, row, j):
 @njit(cache=True, fastmath=_FASTMATH)
 def _rhs(xb, xo, inputs, row, tail, ops, meta, index, w, out):
     """w[out:out + m] = x_t for the state x = xb[xo:xo + m] = [eta, eta_t, x_a] and the inputs at `row`
-    (`_input`); every operand is read in place from the flat buffers (layout: FastRHS._layout).
+    (`_input`); every operand is read in place from the flat buffers (layout: `_layout`).
 
     ops holds F = [Kq - K0 | Cq - C0 | E] (n x m) acting on x, Fu (n x nu) on u, M0 - Mq, the
     aerodynamic state rates as one sparse (CSR) product of [A B0 B1 B2 Bu] reordered to act on
