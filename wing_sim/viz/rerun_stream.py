@@ -99,7 +99,7 @@ SAVE_FLUSH_S = 5.0
 # 3D wing frames of a saved recording go out every simulated second (30 frames): handing a batch of
 # frames to rerun costs ~1 ms plus ~10 us per frame, so 150-frame batches held one tick for 2-3 ms.
 SAVE_WING_FLUSH_S = 1.0
-# A batch of 5000 scalars or 150 wing frames takes 0.3-5 ms to hand to rerun; sent on consecutive
+# A batch of 5000 scalar rows or 30 wing frames takes 0.25-2 ms to hand to rerun; sent on consecutive
 # ticks they would add up to a stall of tens of ms at 1 kHz. One send per 10 ms of simulated time
 # lets the node's schedule recover between them (a dozen batches drain in 0.12 s).
 SEND_SPACING_S = 0.01
