@@ -411,7 +411,7 @@ class FastRHS:
 
 
 def _layout(P: int, Q: int, na: int, nu: int, npp: int, npq: int, inertia: bool, stiffness: bool, nnz: int,
-            free: tuple[int, int, int]) -> tuple[np.ndarray, int]:
+            free: tuple[int, int, int]) -> tuple[np.ndarray, int, int, int]:
     """(meta, sizes of ops, index, work): the sizes, and where each operand, index list and scratch vector starts in
     the flat buffers ops, index and work, in the order of the _P.._W_TMP constants."""
     n, nv = P + Q, 2 * npp + npq

@@ -199,6 +199,7 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
     from std_msgs.msg import Float64
     from std_srvs.srv import SetBool, Trigger
 
+    from wing_sim.realtime.pacing import ExecutorPoll
     from wing_sim_msgs_py import conversions as cv
     from wing_sim_msgs_py import qos, topics
 
@@ -265,12 +266,11 @@ def run_demo(out_dir: Path, duration_s: float, real_time_factor: float, record: 
         executor.spin_until_future_complete(future, 10.0)
         print(f"demo: running {duration_s:.0f} s of simulated time: 25 m/s, ramp to 36 m/s over 5..40 s, hold; kicks every 2 s")
         wall0 = time.monotonic()
-        next_kick, last_cmd, last_print, next_round = 0, None, -10.0, 0.0
+        next_kick, last_cmd, last_print, poll = 0, None, -10.0, ExecutorPoll(EXECUTOR_S)
         while True:
             started = time.monotonic()
-            if started >= next_round:
+            if poll.due(started):
                 executor.spin_once(timeout_sec=0.0)
-                next_round = started + EXECUTOR_S
             take_waiting(per_tick)
             with lock:
                 t = latest["t"]
