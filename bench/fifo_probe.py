@@ -6,9 +6,10 @@ The probe pins itself to --cpu, runs under SCHED_FIFO 50 (root) on an absolute 1
 to the same CPU; else anywhere). Prints the lag of each wake-up behind its schedule (p50/p99/max ms)
 and the number of lags over 20 ms. No numpy, no ROS: what it sees is the kernel and the VM.
 --work-iterations N makes the work fixed instead (a Python loop of N additions, ~2000 for 0.3 ms
-here) and also reports the thread CPU time that work took per tick (p50/p99/max): on a VM whose
-host takes the vCPU away, the guest counts the stolen time as the thread's CPU time, so the same
-work "costs" many times its p50 on the CPU while wall minus thread time stays small.
+here) and also reports the thread CPU time that work took per tick (p50/p99/max) and the most wall
+time it took beyond that CPU time: on a VM whose host takes the vCPU away, the guest counts the
+stolen time as the thread's CPU time, so the same work "costs" many times its p50 on the CPU while
+wall minus thread time stays small.
 
     sudo python3 bench/fifo_probe.py --work-us 500 --hogs 1 --pin-hogs
     sudo python3 bench/fifo_probe.py --work-us 850 --hogs 3
@@ -25,11 +26,12 @@ import time
 
 def probe(work_s: float, duration_s: float, cpu: int, iterations: int = 0) -> tuple[list[float], list[float]]:
     """Lags (s) of a SCHED_FIFO 1 kHz loop busy work_s per tick (or, with iterations > 0, doing a
-    fixed loop of that many additions), pinned to cpu; and the thread CPU time (s) of each tick's work."""
+    fixed loop of that many additions), pinned to cpu; the thread CPU time (s) of each tick's work; and
+    its wall time minus that CPU time (s: the time the guest knows its thread was off the CPU)."""
     os.sched_setaffinity(0, {cpu})
     os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(50))
     try:
-        period, lags, work_cpu = 1e-3, [], []
+        period, lags, work_cpu, off_cpu = 1e-3, [], [], []
         start = time.monotonic()
         due = start + period
         while due < start + duration_s:
@@ -38,7 +40,7 @@ def probe(work_s: float, duration_s: float, cpu: int, iterations: int = 0) -> tu
                 time.sleep(due - now)
                 now = time.monotonic()
             lags.append(now - due)
-            cpu0 = time.thread_time()
+            cpu0, wall0 = time.thread_time(), time.perf_counter()
             if iterations:
                 total = 0
                 for i in range(iterations):
@@ -48,10 +50,11 @@ def probe(work_s: float, duration_s: float, cpu: int, iterations: int = 0) -> tu
                 while time.perf_counter() < busy_until:
                     pass
             work_cpu.append(time.thread_time() - cpu0)
+            off_cpu.append(time.perf_counter() - wall0 - work_cpu[-1])
             due += period
     finally:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return lags, work_cpu
+    return lags, work_cpu, off_cpu
 
 
 def main() -> int:
@@ -70,7 +73,7 @@ def main() -> int:
     hogs = [subprocess.Popen(hog) for _ in range(args.hogs)]
     try:
         time.sleep(0.5)
-        lags, work_cpu = probe(1e-6 * args.work_us, args.duration, args.cpu, args.work_iterations)
+        lags, work_cpu, off_cpu = probe(1e-6 * args.work_us, args.duration, args.cpu, args.work_iterations)
         lags, work_cpu = sorted(lags), sorted(work_cpu)
     finally:
         for h in hogs:
@@ -80,7 +83,8 @@ def main() -> int:
     print(f"work {work}/tick, {args.hogs} hog(s){' pinned' if args.pin_hogs else ''}, {n} ticks, load "
           f"{os.getloadavg()[0]:.2f}: lag p50 {1e3 * lags[n // 2]:.3f} p99 {1e3 * lags[int(0.99 * n)]:.3f} "
           f"max {1e3 * lags[-1]:.2f} ms, over 20 ms: {sum(x > 0.02 for x in lags)}; work's thread CPU time p50 "
-          f"{1e3 * work_cpu[n // 2]:.3f} p99 {1e3 * work_cpu[int(0.99 * n)]:.3f} max {1e3 * work_cpu[-1]:.2f} ms")
+          f"{1e3 * work_cpu[n // 2]:.3f} p99 {1e3 * work_cpu[int(0.99 * n)]:.3f} max {1e3 * work_cpu[-1]:.2f} ms, "
+          f"its wall minus thread time max {1e3 * max(off_cpu):.3f} ms")
     return 0
 
 
